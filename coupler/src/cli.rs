@@ -1,0 +1,187 @@
+//! The work behind each `fdem` subcommand.
+
+use fdem_scene::report::{Case, CaseOptions, Report};
+use fdem_scene::vtu::{write_vtu, Cells, Field};
+use fdem_scene::{Error, Model, Quality, Result};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Options shared by `fdem verify` and `fdem bench`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct CaseArgs {
+    /// Folder of the shipped scenes.
+    #[arg(long, default_value = "scenes")]
+    pub scenes: PathBuf,
+    /// Folder for plots and files the cases write.
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Threads for parallel solvers (0 = all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+}
+
+fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<()> {
+    let text = serde_json::to_string_pretty(value).map_err(|e| Error::Other(e.to_string()))?;
+    std::fs::write(path, text + "\n").map_err(|e| Error::io(path, e))
+}
+
+fn create_dir(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))
+}
+
+/// `fdem mesh`: `mesh.vtu` (triangles with joint-zone flag and area), `features.vtu` (tagged
+/// edges as line cells) and `quality.json`.
+pub fn mesh(scene: &Path, out: &Path) -> Result<ExitCode> {
+    let model = Model::load(scene)?;
+    create_dir(out)?;
+    let m = &model.mesh;
+    let quality = Quality::of(m, model.scene.scene.mesh.min_angle);
+    let area: Vec<f64> = (0..m.triangles.len()).map(|t| m.area(t)).collect();
+    let zone: Vec<f64> = model.disc.in_zone.iter().map(|&z| z as u8 as f64).collect();
+    write_vtu(
+        &out.join("mesh.vtu"),
+        &m.points,
+        Cells::Triangles(&m.triangles),
+        &[],
+        &[Field::scalar("area", &area), Field::scalar("joint_zone", &zone)],
+    )?;
+    let (lines, kinds) = feature_lines(m);
+    write_vtu(&out.join("features.vtu"), &m.points, Cells::Lines(&lines), &[], &[Field::scalar("kind", &kinds)])?;
+    let summary = serde_json::json!({
+        "scene": scene,
+        "quality": quality,
+        "fdem": {
+            "n_nodes": model.disc.n_nodes(),
+            "n_joints": model.disc.joints.len(),
+            "n_preset_broken": model.disc.joints.fracture.iter().filter(|f| f.is_some()).count(),
+        },
+        "network": { "n_nodes": model.network.n_nodes(), "n_edges": model.network.n_edges() },
+    });
+    write_json(&out.join("quality.json"), &summary)?;
+    eprintln!(
+        "{}: {} triangles, {} vertices, min angle {:.1}°, edges {:.3e}–{:.3e} m; {} FDEM nodes, {} joints; wrote {}",
+        scene.display(),
+        quality.n_triangles,
+        quality.n_vertices,
+        quality.min_angle_deg,
+        quality.min_edge,
+        quality.max_edge,
+        model.disc.n_nodes(),
+        model.disc.joints.len(),
+        out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Tagged edges as line cells; kind: 0 outer boundary, 1 hole, 2 fracture, 3 well.
+fn feature_lines(m: &fdem_scene::Mesh) -> (Vec<[u32; 2]>, Vec<f64>) {
+    let mut lines = vec![];
+    let mut kinds = vec![];
+    let groups: [(f64, Vec<&Vec<[u32; 2]>>); 4] = [
+        (0.0, m.boundaries.values().collect()),
+        (1.0, m.holes.iter().collect()),
+        (2.0, m.fractures.iter().collect()),
+        (3.0, m.wells.iter().collect()),
+    ];
+    for (kind, gs) in groups {
+        for e in gs.into_iter().flatten() {
+            lines.push(*e);
+            kinds.push(kind);
+        }
+    }
+    (lines, kinds)
+}
+
+/// `fdem network`: the topology JSON.
+pub fn network(scene: &Path, out: &Path) -> Result<ExitCode> {
+    let model = Model::load(scene)?;
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        create_dir(dir)?;
+    }
+    write_json(out, &model.network.to_json())?;
+    eprintln!(
+        "{}: {} hydraulic nodes, {} hydraulic edges; wrote {}",
+        scene.display(),
+        model.network.n_nodes(),
+        model.network.n_edges(),
+        out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `fdem check`: parse, validate, mesh and discretise; report counts.
+pub fn check(scene: &Path) -> Result<ExitCode> {
+    let model = Model::load(scene)?;
+    let q = Quality::of(&model.mesh, model.scene.scene.mesh.min_angle);
+    if q.min_area <= 0.0 {
+        return Err(Error::Other(format!("{}: the mesh has an inverted or degenerate triangle", scene.display())));
+    }
+    println!(
+        "{}: ok — {} triangles (min angle {:.1}°), {} FDEM nodes, {} joints, network {} nodes / {} edges",
+        scene.display(),
+        q.n_triangles,
+        q.min_angle_deg,
+        model.disc.n_nodes(),
+        model.disc.joints.len(),
+        model.network.n_nodes(),
+        model.network.n_edges()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `fdem verify` / `fdem bench`: run one case or all, print text or JSON. Exit 1 when a
+/// verification fails.
+pub fn run_cases(cases: &[Case], name: Option<String>, list: bool, json: bool, args: &CaseArgs) -> Result<ExitCode> {
+    if list || name.is_none() {
+        for c in cases {
+            println!("{:<20} {}", c.name, c.about);
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
+    let name = name.unwrap_or_default();
+    let selected: Vec<&Case> = if name == "all" {
+        cases.iter().collect()
+    } else {
+        let c = cases.iter().find(|c| c.name == name).ok_or_else(|| {
+            let names: Vec<&str> = cases.iter().map(|c| c.name).collect();
+            Error::Other(format!("unknown case '{name}'; known: {}", names.join(", ")))
+        })?;
+        vec![c]
+    };
+    let opts = CaseOptions { scenes_dir: args.scenes.clone(), out_dir: args.out.clone(), threads: args.threads };
+    create_dir(&opts.out_dir)?;
+    let mut reports: Vec<Report> = vec![];
+    for c in selected {
+        eprintln!("running {} …", c.name);
+        reports.push((c.run)(&opts)?);
+    }
+    let all_passed = reports.iter().all(|r| r.passed);
+    if json {
+        let text = if reports.len() == 1 {
+            serde_json::to_string_pretty(&reports[0])
+        } else {
+            serde_json::to_string_pretty(&reports)
+        };
+        println!("{}", text.map_err(|e| Error::Other(e.to_string()))?);
+    } else {
+        for r in &reports {
+            print_report(r);
+        }
+    }
+    Ok(if all_passed { ExitCode::SUCCESS } else { ExitCode::from(1) })
+}
+
+fn print_report(r: &Report) {
+    println!("{}: {}", r.case, if r.passed { "passed" } else { "FAILED" });
+    for row in &r.rows {
+        let fmt = |m: &serde_json::Map<String, serde_json::Value>| {
+            m.iter().map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(" ")
+        };
+        let values = row.errors.as_ref().or(row.metrics.as_ref()).map(fmt).unwrap_or_default();
+        let tol = if row.tolerance.is_empty() { String::new() } else { format!("  (tol {})", fmt(&row.tolerance)) };
+        println!("  {}  {}{}  wall {:.3} s", fmt(&row.params), values, tol, row.wall_s);
+    }
+    for f in &r.files {
+        println!("  wrote {f}");
+    }
+}

@@ -1,0 +1,4 @@
+//! fdem-coupler: coupling schemes, participants, the coupling log, and the `fdem` CLI.
+
+pub mod cases;
+pub mod cli;

@@ -1,0 +1,436 @@
+//! Reading and validating a scene file. Every problem becomes one [`Error::Scene`] that names the
+//! file, the field (with its line when it can be found) and what is wrong.
+
+use crate::error::{Error, Result};
+use crate::scene::*;
+use std::path::{Path, PathBuf};
+
+/// A parsed and validated scene together with where it came from.
+#[derive(Debug, Clone)]
+pub struct LoadedScene {
+    /// The scene file as given.
+    pub path: PathBuf,
+    /// The file's text (kept for logs and FMU resources).
+    pub text: String,
+    pub scene: Scene,
+}
+
+impl LoadedScene {
+    /// Short name: the file stem (`scenes/flow1d.toml` → `flow1d`).
+    pub fn name(&self) -> String {
+        self.path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
+    }
+
+    /// Resolves a path written in the scene relative to the scene file's folder.
+    pub fn resolve(&self, rel: &str) -> PathBuf {
+        let p = Path::new(rel);
+        if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            self.path.parent().unwrap_or(Path::new(".")).join(p)
+        }
+    }
+
+    /// An error about `field` of this scene, located at its line where it can be found.
+    pub fn error(&self, field: &str, message: impl Into<String>) -> Error {
+        scene_error(&self.path, &self.text, field, message.into())
+    }
+}
+
+/// Reads, parses and validates a scene file.
+pub fn load(path: impl AsRef<Path>) -> Result<LoadedScene> {
+    let path = path.as_ref();
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    parse(path, text)
+}
+
+/// Parses and validates scene text; `path` is used in messages and to resolve relative files.
+pub fn parse(path: impl AsRef<Path>, text: String) -> Result<LoadedScene> {
+    let path = path.as_ref().to_path_buf();
+    let scene: Scene = match toml::from_str(&text) {
+        Ok(s) => s,
+        Err(e) => {
+            let (location, field) = match e.span() {
+                Some(span) => {
+                    let (line, field) = field_at(&text, span.start);
+                    (format!("line {line}: "), field)
+                }
+                None => (String::new(), String::from("scene")),
+            };
+            return Err(Error::Scene {
+                path,
+                location,
+                field,
+                message: e.message().trim().to_string(),
+            });
+        }
+    };
+    let loaded = LoadedScene { path, text, scene };
+    validate(&loaded)?;
+    Ok(loaded)
+}
+
+/// The 1-based line of byte `offset` and the dotted key path written there
+/// (`solid.young`, `fractures[1].from`).
+fn field_at(text: &str, offset: usize) -> (usize, String) {
+    let offset = offset.min(text.len());
+    let line_no = text[..offset].matches('\n').count() + 1;
+    let line = text.lines().nth(line_no - 1).unwrap_or("").trim();
+    let mut table = String::new();
+    let mut counts: std::collections::HashMap<String, usize> = Default::default();
+    for l in text[..offset].lines() {
+        if let Some(h) = header(l) {
+            table = indexed_header(&h, &mut counts);
+        }
+    }
+    if let Some(h) = header(line) {
+        return (line_no, indexed_header(&h, &mut counts.clone()));
+    }
+    let key = line.split('=').next().unwrap_or("").trim().trim_matches('"');
+    let field = match (table.is_empty(), key.is_empty()) {
+        (true, _) => key.to_string(),
+        (false, true) => table,
+        (false, false) => format!("{table}.{key}"),
+    };
+    (line_no, field)
+}
+
+/// `[a.b]` → `a.b`, `[[fractures]]` → `[]fractures` (array of tables).
+fn header(line: &str) -> Option<String> {
+    let l = line.split('#').next()?.trim();
+    if let Some(inner) = l.strip_prefix("[[").and_then(|s| s.strip_suffix("]]")) {
+        Some(format!("[]{}", inner.trim()))
+    } else {
+        l.strip_prefix('[').and_then(|s| s.strip_suffix(']')).map(|s| s.trim().to_string())
+    }
+}
+
+fn indexed_header(h: &str, counts: &mut std::collections::HashMap<String, usize>) -> String {
+    match h.strip_prefix("[]") {
+        Some(name) => {
+            let n = counts.entry(name.to_string()).or_insert(0);
+            *n += 1;
+            format!("{name}[{}]", *n - 1)
+        }
+        None => h.to_string(),
+    }
+}
+
+/// Finds the line of a dotted field path (`fractures[1].from`, `solid.young`), if written.
+fn line_of(text: &str, field: &str) -> Option<usize> {
+    let (table, key) = match field.rsplit_once('.') {
+        Some((t, k)) => (t.to_string(), k),
+        None => (String::new(), field),
+    };
+    let key = key.split('[').next().unwrap_or(key);
+    let mut current = String::new();
+    let mut counts = Default::default();
+    let mut table_line = None;
+    for (i, l) in text.lines().enumerate() {
+        if let Some(h) = header(l) {
+            current = indexed_header(&h, &mut counts);
+            if current == table || current == field {
+                table_line = Some(i + 1);
+            }
+            continue;
+        }
+        let k = l.split('=').next().unwrap_or("").trim().trim_matches('"');
+        if current == table && k == key && l.contains('=') {
+            return Some(i + 1);
+        }
+    }
+    table_line
+}
+
+fn scene_error(path: &Path, text: &str, field: &str, message: String) -> Error {
+    let location = line_of(text, field).map(|l| format!("line {l}: ")).unwrap_or_default();
+    Error::Scene { path: path.to_path_buf(), location, field: field.to_string(), message }
+}
+
+/// Semantic checks serde cannot express. The first problem found is reported.
+fn validate(l: &LoadedScene) -> Result<()> {
+    let s = &l.scene;
+    let err = |field: &str, msg: String| Err(l.error(field, msg));
+    let positive = |field: &str, v: f64| -> Result<()> {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(l.error(field, format!("must be a positive number, got {v}")))
+        }
+    };
+    let non_negative = |field: &str, v: f64| -> Result<()> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(())
+        } else {
+            Err(l.error(field, format!("must be zero or positive, got {v}")))
+        }
+    };
+    let finite2 = |field: &str, p: [f64; 2]| -> Result<()> {
+        if p.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(l.error(field, format!("must be finite, got {p:?}")))
+        }
+    };
+
+    let d = &s.domain;
+    positive("domain.width", d.width)?;
+    positive("domain.height", d.height)?;
+    finite2("domain.origin", d.origin)?;
+    let inside = |p: [f64; 2]| {
+        let tol = 1e-9 * d.width.max(d.height);
+        p[0] >= d.origin[0] - tol
+            && p[0] <= d.origin[0] + d.width + tol
+            && p[1] >= d.origin[1] - tol
+            && p[1] <= d.origin[1] + d.height + tol
+    };
+    for (i, h) in d.holes.iter().enumerate() {
+        let f = |k: &str| format!("domain.holes[{i}].{k}");
+        finite2(&f("center"), h.center)?;
+        positive(&f("radius"), h.radius)?;
+        let c = h.center;
+        if c[0] - h.radius <= d.origin[0]
+            || c[0] + h.radius >= d.origin[0] + d.width
+            || c[1] - h.radius <= d.origin[1]
+            || c[1] + h.radius >= d.origin[1] + d.height
+        {
+            return err(&f("center"), "the hole must lie strictly inside the domain".into());
+        }
+        if h.segments != 0 && h.segments < 6 {
+            return err(&f("segments"), format!("need at least 6 segments, got {}", h.segments));
+        }
+        for (j, o) in d.holes.iter().enumerate().take(i) {
+            let dist = ((c[0] - o.center[0]).powi(2) + (c[1] - o.center[1]).powi(2)).sqrt();
+            if dist <= h.radius + o.radius {
+                return err(&f("center"), format!("hole {i} overlaps hole {j}"));
+            }
+        }
+    }
+
+    let m = &s.mesh;
+    if m.file.is_none() {
+        non_negative("mesh.size", m.size)?;
+        non_negative("mesh.size_near", m.size_near)?;
+        non_negative("mesh.grading", m.grading)?;
+        if !(m.min_angle >= 0.0 && m.min_angle <= 33.0) {
+            return err("mesh.min_angle", format!("must lie in [0, 33] degrees, got {}", m.min_angle));
+        }
+        let size = s.mesh_size();
+        let est = 2.5 * d.width * d.height / (0.433 * s.mesh_size_near().powi(2).min(size * size));
+        if m.grading == 0.0 && est > m.max_triangles as f64 {
+            return err(
+                "mesh.size",
+                format!(
+                    "about {est:.0} triangles would exceed mesh.max_triangles = {} (is the size in metres?)",
+                    m.max_triangles
+                ),
+            );
+        }
+    } else if let Some(f) = &m.file {
+        let p = l.resolve(f);
+        if !p.is_file() {
+            return err("mesh.file", format!("no such file: {}", p.display()));
+        }
+    }
+
+    if let Some(so) = &s.solid {
+        positive("solid.density", so.density)?;
+        positive("solid.young", so.young)?;
+        if !(so.poisson > -1.0 && so.poisson < 0.5) {
+            return err("solid.poisson", format!("must lie in (-1, 0.5), got {}", so.poisson));
+        }
+        non_negative("solid.damping", so.damping)?;
+        non_negative("solid.viscous", so.viscous)?;
+        if let TimeStep::Fixed(dt) = so.dt {
+            positive("solid.dt", dt)?;
+        }
+        if !(so.dt_safety > 0.0 && so.dt_safety <= 1.0) {
+            return err("solid.dt_safety", format!("must lie in (0, 1], got {}", so.dt_safety));
+        }
+    }
+
+    if let Some(j) = &s.joints {
+        if s.solid.is_none() {
+            return err("joints", "joints need a [solid] section".into());
+        }
+        positive("joints.tensile_strength", j.tensile_strength)?;
+        non_negative("joints.cohesion", j.cohesion)?;
+        if !(0.0..90.0).contains(&j.friction_angle) {
+            return err("joints.friction_angle", format!("must lie in [0, 90) degrees, got {}", j.friction_angle));
+        }
+        if let Some(r) = j.residual_friction_angle {
+            if !(0.0..90.0).contains(&r) {
+                return err("joints.residual_friction_angle", format!("must lie in [0, 90) degrees, got {r}"));
+            }
+        }
+        positive("joints.GI", j.gi)?;
+        positive("joints.GII", j.gii)?;
+        positive("joints.normal_penalty", j.normal_penalty)?;
+        positive("joints.shear_penalty", j.shear_penalty)?;
+        for (i, z) in j.zones.iter().enumerate() {
+            if z.len() < 3 {
+                return err(&format!("joints.zones[{i}]"), format!("a zone polygon needs at least 3 points, got {}", z.len()));
+            }
+        }
+    }
+
+    for (i, f) in s.fractures.iter().enumerate() {
+        let name = |k: &str| format!("fractures[{i}].{k}");
+        finite2(&name("from"), f.from)?;
+        finite2(&name("to"), f.to)?;
+        for (k, p) in [("from", f.from), ("to", f.to)] {
+            if !inside(p) {
+                return err(&name(k), format!("point {p:?} lies outside the domain"));
+            }
+            for (h, hole) in d.holes.iter().enumerate() {
+                let r = ((p[0] - hole.center[0]).powi(2) + (p[1] - hole.center[1]).powi(2)).sqrt();
+                if r < hole.radius * (1.0 - 1e-6) {
+                    return err(&name(k), format!("point {p:?} lies inside hole {h}; start the fracture on the hole wall"));
+                }
+            }
+        }
+        if f.from == f.to {
+            return err(&name("to"), "the fracture has zero length".into());
+        }
+        non_negative(&name("aperture"), f.aperture)?;
+    }
+
+    if let Some(i) = &s.insitu {
+        finite2("insitu.sxx", [i.sxx, i.sxy])?;
+        finite2("insitu.syy", [i.syy, 0.0])?;
+        if s.solid.is_none() {
+            return err("insitu", "in-situ stress needs a [solid] section".into());
+        }
+    }
+
+    for (i, b) in s.boundary.iter().enumerate() {
+        let name = |k: &str| format!("boundary[{i}].{k}");
+        if !valid_edge_name(&b.edge, d.holes.len(), s.mesh.file.is_some()) {
+            return err(
+                &name("edge"),
+                format!(
+                    "unknown edge '{}': use left, right, top, bottom or hole:N (N < {})",
+                    b.edge,
+                    d.holes.len()
+                ),
+            );
+        }
+        if let Some(t) = b.traction {
+            finite2(&name("traction"), t)?;
+        }
+        if let Some(p) = b.pressure {
+            finite2(&name("pressure"), [p, 0.0])?;
+            if b.traction.is_some() {
+                return err(&name("pressure"), "give either traction or pressure, not both".into());
+            }
+        }
+    }
+
+    non_negative("contact.penalty", s.contact.penalty)?;
+    if !(0.0..90.0).contains(&s.contact.friction_angle) {
+        return err("contact.friction_angle", format!("must lie in [0, 90) degrees, got {}", s.contact.friction_angle));
+    }
+
+    if let Some(f) = &s.fluid {
+        positive("fluid.bulk_modulus", f.bulk_modulus)?;
+        positive("fluid.viscosity", f.viscosity)?;
+        positive("fluid.density", f.density)?;
+        non_negative("fluid.gravity", f.gravity)?;
+        positive("fluid.initial_aperture", f.initial_aperture)?;
+        if !(f.safety > 0.0 && f.safety <= 1.0) {
+            return err("fluid.safety", format!("must lie in (0, 1], got {}", f.safety));
+        }
+        non_negative("fluid.dt", f.dt)?;
+        if !(0.0..=1.0).contains(&f.initial_saturation) {
+            return err("fluid.initial_saturation", format!("must lie in [0, 1], got {}", f.initial_saturation));
+        }
+    }
+
+    for (i, w) in s.wells.iter().enumerate() {
+        let name = |k: &str| format!("wells[{i}].{k}");
+        if w.points.len() < 2 {
+            return err(&name("points"), format!("a well needs at least 2 points, got {}", w.points.len()));
+        }
+        for p in &w.points {
+            finite2(&name("points"), *p)?;
+            if !inside(*p) {
+                return err(&name("points"), format!("point {p:?} lies outside the domain"));
+            }
+        }
+        positive(&name("aperture"), w.aperture)?;
+    }
+
+    for (i, inj) in s.injection.iter().enumerate() {
+        let name = |k: &str| format!("injection[{i}].{k}");
+        if s.fluid.is_none() {
+            return err(&format!("injection[{i}]"), "an injection needs a [fluid] section".into());
+        }
+        let targets = inj.hole.is_some() as u8 + (inj.well.is_some() || inj.point.is_some()) as u8;
+        if targets != 1 {
+            return err(&format!("injection[{i}]"), "give exactly one target: hole = N, well = N (optionally with point) or point = [x, y]".into());
+        }
+        if let Some(h) = inj.hole {
+            if h >= d.holes.len() {
+                return err(&name("hole"), format!("no hole {h}: the scene has {} hole(s)", d.holes.len()));
+            }
+        }
+        if let Some(w) = inj.well {
+            if w >= s.wells.len() {
+                return err(&name("well"), format!("no well {w}: the scene has {} well(s)", s.wells.len()));
+            }
+        }
+        if let Some(p) = inj.point {
+            finite2(&name("point"), p)?;
+            if !inside(p) {
+                return err(&name("point"), format!("point {p:?} lies outside the domain"));
+            }
+        }
+        match (inj.rate, inj.pressure) {
+            (Some(r), None) => finite2(&name("rate"), [r, 0.0])?,
+            (None, Some(p)) => non_negative(&name("pressure"), p)?,
+            _ => return err(&format!("injection[{i}]"), "give exactly one of rate or pressure".into()),
+        }
+        non_negative(&name("start"), inj.start)?;
+    }
+
+    non_negative("time.end", s.time.end)?;
+    if s.coupling.sync_steps == 0 {
+        return err("coupling.sync_steps", "must be at least 1".into());
+    }
+    positive("coupling.tolerance", s.coupling.tolerance)?;
+    non_negative("output.interval", s.output.interval)?;
+    Ok(())
+}
+
+fn valid_edge_name(name: &str, n_holes: usize, gmsh: bool) -> bool {
+    if gmsh {
+        return !name.is_empty();
+    }
+    match name {
+        "left" | "right" | "top" | "bottom" => true,
+        _ => name
+            .strip_prefix("hole:")
+            .and_then(|n| n.parse::<usize>().ok())
+            .is_some_and(|n| n < n_holes),
+    }
+}
+
+impl Scene {
+    /// Far-field target element size, m (`mesh.size`, or width/20 when 0).
+    pub fn mesh_size(&self) -> f64 {
+        if self.mesh.size > 0.0 {
+            self.mesh.size
+        } else {
+            self.domain.width / 20.0
+        }
+    }
+
+    /// Target size at features, m (`mesh.size_near`, or the far-field size when 0).
+    pub fn mesh_size_near(&self) -> f64 {
+        if self.mesh.size_near > 0.0 {
+            self.mesh.size_near.min(self.mesh_size())
+        } else {
+            self.mesh_size()
+        }
+    }
+}
