@@ -43,10 +43,19 @@ pub fn mesh(scene: &Path, out: &Path) -> Result<ExitCode> {
         &m.points,
         Cells::Triangles(&m.triangles),
         &[],
-        &[Field::scalar("area", &area), Field::scalar("joint_zone", &zone)],
+        &[
+            Field::scalar("area", &area),
+            Field::scalar("joint_zone", &zone),
+        ],
     )?;
     let (lines, kinds) = feature_lines(m);
-    write_vtu(&out.join("features.vtu"), &m.points, Cells::Lines(&lines), &[], &[Field::scalar("kind", &kinds)])?;
+    write_vtu(
+        &out.join("features.vtu"),
+        &m.points,
+        Cells::Lines(&lines),
+        &[],
+        &[Field::scalar("kind", &kinds)],
+    )?;
     let summary = serde_json::json!({
         "scene": scene,
         "quality": quality,
@@ -58,6 +67,19 @@ pub fn mesh(scene: &Path, out: &Path) -> Result<ExitCode> {
         "network": { "n_nodes": model.network.n_nodes(), "n_edges": model.network.n_edges() },
     });
     write_json(&out.join("quality.json"), &summary)?;
+    let red = fdem_plot::RGBColor(220, 30, 30);
+    let blue = fdem_plot::RGBColor(30, 60, 220);
+    let fractures: Vec<[u32; 2]> = m.fractures.iter().flatten().copied().collect();
+    let wells: Vec<[u32; 2]> = m.wells.iter().flatten().copied().collect();
+    if let Err(e) = fdem_plot::save_mesh_png(
+        &m.points,
+        &m.triangles,
+        &[(&fractures, red), (&wells, blue)],
+        &out.join("mesh.png"),
+        1600,
+    ) {
+        eprintln!("warning: {e}");
+    }
     eprintln!(
         "{}: {} triangles, {} vertices, min angle {:.1}°, edges {:.3e}–{:.3e} m; {} FDEM nodes, {} joints; wrote {}",
         scene.display(),
@@ -114,7 +136,10 @@ pub fn check(scene: &Path) -> Result<ExitCode> {
     let model = Model::load(scene)?;
     let q = Quality::of(&model.mesh, model.scene.scene.mesh.min_angle);
     if q.min_area <= 0.0 {
-        return Err(Error::Other(format!("{}: the mesh has an inverted or degenerate triangle", scene.display())));
+        return Err(Error::Other(format!(
+            "{}: the mesh has an inverted or degenerate triangle",
+            scene.display()
+        )));
     }
     println!(
         "{}: ok — {} triangles (min angle {:.1}°), {} FDEM nodes, {} joints, network {} nodes / {} edges",
@@ -131,7 +156,13 @@ pub fn check(scene: &Path) -> Result<ExitCode> {
 
 /// `fdem verify` / `fdem bench`: run one case or all, print text or JSON. Exit 1 when a
 /// verification fails.
-pub fn run_cases(cases: &[Case], name: Option<String>, list: bool, json: bool, args: &CaseArgs) -> Result<ExitCode> {
+pub fn run_cases(
+    cases: &[Case],
+    name: Option<String>,
+    list: bool,
+    json: bool,
+    args: &CaseArgs,
+) -> Result<ExitCode> {
     if list || name.is_none() {
         for c in cases {
             println!("{:<20} {}", c.name, c.about);
@@ -144,11 +175,18 @@ pub fn run_cases(cases: &[Case], name: Option<String>, list: bool, json: bool, a
     } else {
         let c = cases.iter().find(|c| c.name == name).ok_or_else(|| {
             let names: Vec<&str> = cases.iter().map(|c| c.name).collect();
-            Error::Other(format!("unknown case '{name}'; known: {}", names.join(", ")))
+            Error::Other(format!(
+                "unknown case '{name}'; known: {}",
+                names.join(", ")
+            ))
         })?;
         vec![c]
     };
-    let opts = CaseOptions { scenes_dir: args.scenes.clone(), out_dir: args.out.clone(), threads: args.threads };
+    let opts = CaseOptions {
+        scenes_dir: args.scenes.clone(),
+        out_dir: args.out.clone(),
+        threads: args.threads,
+    };
     create_dir(&opts.out_dir)?;
     let mut reports: Vec<Report> = vec![];
     for c in selected {
@@ -168,18 +206,40 @@ pub fn run_cases(cases: &[Case], name: Option<String>, list: bool, json: bool, a
             print_report(r);
         }
     }
-    Ok(if all_passed { ExitCode::SUCCESS } else { ExitCode::from(1) })
+    Ok(if all_passed {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }
 
 fn print_report(r: &Report) {
     println!("{}: {}", r.case, if r.passed { "passed" } else { "FAILED" });
     for row in &r.rows {
         let fmt = |m: &serde_json::Map<String, serde_json::Value>| {
-            m.iter().map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(" ")
+            m.iter()
+                .map(|(k, v)| format!("{k}={v}"))
+                .collect::<Vec<_>>()
+                .join(" ")
         };
-        let values = row.errors.as_ref().or(row.metrics.as_ref()).map(fmt).unwrap_or_default();
-        let tol = if row.tolerance.is_empty() { String::new() } else { format!("  (tol {})", fmt(&row.tolerance)) };
-        println!("  {}  {}{}  wall {:.3} s", fmt(&row.params), values, tol, row.wall_s);
+        let values = row
+            .errors
+            .as_ref()
+            .or(row.metrics.as_ref())
+            .map(fmt)
+            .unwrap_or_default();
+        let tol = if row.tolerance.is_empty() {
+            String::new()
+        } else {
+            format!("  (tol {})", fmt(&row.tolerance))
+        };
+        println!(
+            "  {}  {}{}  wall {:.3} s",
+            fmt(&row.params),
+            values,
+            tol,
+            row.wall_s
+        );
     }
     for f in &r.files {
         println!("  wrote {f}");

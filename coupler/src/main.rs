@@ -6,7 +6,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "fdem", version, about = "Hydro-mechanical fracture simulator (FDEM solid + fracture-network flow)")]
+#[command(
+    name = "fdem",
+    version,
+    about = "Hydro-mechanical fracture simulator (FDEM solid + fracture-network flow)"
+)]
 struct Args {
     #[command(subcommand)]
     command: Command,
@@ -61,8 +65,18 @@ fn main() -> ExitCode {
         Command::Mesh { scene, out } => cli::mesh(&scene, &out),
         Command::Network { scene, out } => cli::network(&scene, &out),
         Command::Check { scene } => cli::check(&scene),
-        Command::Verify { case, list, json, opts } => cli::run_cases(&fdem_coupler::cases::verify(), case, list, json, &opts),
-        Command::Bench { case, list, json, opts } => cli::run_cases(&fdem_coupler::cases::bench(), case, list, json, &opts),
+        Command::Verify {
+            case,
+            list,
+            json,
+            opts,
+        } => cli::run_cases(&fdem_coupler::cases::verify(), case, list, json, &opts),
+        Command::Bench {
+            case,
+            list,
+            json,
+            opts,
+        } => cli::run_cases(&fdem_coupler::cases::bench(), case, list, json, &opts),
     };
     match result {
         Ok(code) => code,

@@ -70,7 +70,10 @@ pub struct Discretisation {
 impl Discretisation {
     /// The FDEM nodes that sit on mesh vertex `v`.
     pub fn nodes_of_vertex(&self, v: u32) -> &[u32] {
-        let (a, b) = (self.vertex_offsets[v as usize], self.vertex_offsets[v as usize + 1]);
+        let (a, b) = (
+            self.vertex_offsets[v as usize],
+            self.vertex_offsets[v as usize + 1],
+        );
         &self.vertex_nodes[a as usize..b as usize]
     }
 
@@ -121,7 +124,9 @@ impl Discretisation {
             if a > b {
                 continue;
             }
-            let Some(&(t1, k1)) = directed.get(&(b, a)) else { continue };
+            let Some(&(t1, k1)) = directed.get(&(b, a)) else {
+                continue;
+            };
             let fracture = fracture_of.get(&(a, b)).copied();
             let jointed = fracture.is_some() || (in_zone[t0 as usize] && in_zone[t1 as usize]);
             if jointed {
@@ -141,7 +146,10 @@ impl Discretisation {
 
         // Number the FDEM nodes in order of first appearance over the corners.
         let mut node_of_root = vec![u32::MAX; 3 * n_tri];
-        let mut d = Discretisation { in_zone, ..Default::default() };
+        let mut d = Discretisation {
+            in_zone,
+            ..Default::default()
+        };
         let mut corner_node = vec![0u32; 3 * n_tri];
         for c in 0..3 * n_tri as u32 {
             let r = find(&mut parent, c) as usize;
@@ -153,18 +161,34 @@ impl Discretisation {
             }
             corner_node[c as usize] = node_of_root[r];
         }
-        d.triangles = (0..n_tri).map(|t| [0, 1, 2].map(|k| corner_node[3 * t + k])).collect();
+        d.triangles = (0..n_tri)
+            .map(|t| [0, 1, 2].map(|k| corner_node[3 * t + k]))
+            .collect();
 
         for (a, b, t0, k0, t1, k1) in joint_edges {
             let node = |t: u32, k: u32| corner_node[(3 * t + k % 3) as usize];
             d.joints.vertices.push([a, b]);
             d.joints.triangles.push([t0, t1]);
-            d.joints.nodes.push([node(t0, k0 as u32), node(t0, k0 as u32 + 1), node(t1, k1 as u32 + 1), node(t1, k1 as u32)]);
+            d.joints.nodes.push([
+                node(t0, k0 as u32),
+                node(t0, k0 as u32 + 1),
+                node(t1, k1 as u32 + 1),
+                node(t1, k1 as u32),
+            ]);
             d.joints.fracture.push(fracture_of.get(&(a, b)).copied());
         }
 
-        let mut groups: Vec<(String, &Vec<[u32; 2]>)> = mesh.boundaries.iter().map(|(k, v)| (k.clone(), v)).collect();
-        groups.extend(mesh.holes.iter().enumerate().map(|(h, v)| (format!("hole:{h}"), v)));
+        let mut groups: Vec<(String, &Vec<[u32; 2]>)> = mesh
+            .boundaries
+            .iter()
+            .map(|(k, v)| (k.clone(), v))
+            .collect();
+        groups.extend(
+            mesh.holes
+                .iter()
+                .enumerate()
+                .map(|(h, v)| (format!("hole:{h}"), v)),
+        );
         for (name, edges) in groups {
             let faces = edges
                 .iter()
@@ -172,7 +196,10 @@ impl Discretisation {
                     let &(t, k) = directed.get(&(e[0], e[1]))?;
                     Some(Face {
                         triangle: t,
-                        nodes: [corner_node[3 * t as usize + k as usize], corner_node[3 * t as usize + (k as usize + 1) % 3]],
+                        nodes: [
+                            corner_node[3 * t as usize + k as usize],
+                            corner_node[3 * t as usize + (k as usize + 1) % 3],
+                        ],
                         vertices: *e,
                     })
                 })
@@ -200,5 +227,8 @@ impl Discretisation {
 
 fn centroid(mesh: &Mesh, t: usize) -> [f64; 2] {
     let p = mesh.triangles[t].map(|v| mesh.points[v as usize]);
-    [(p[0][0] + p[1][0] + p[2][0]) / 3.0, (p[0][1] + p[1][1] + p[2][1]) / 3.0]
+    [
+        (p[0][0] + p[1][0] + p[2][0]) / 3.0,
+        (p[0][1] + p[1][1] + p[2][1]) / 3.0,
+    ]
 }

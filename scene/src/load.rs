@@ -18,7 +18,10 @@ pub struct LoadedScene {
 impl LoadedScene {
     /// Short name: the file stem (`scenes/flow1d.toml` → `flow1d`).
     pub fn name(&self) -> String {
-        self.path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
+        self.path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default()
     }
 
     /// Resolves a path written in the scene relative to the scene file's folder.
@@ -86,7 +89,12 @@ fn field_at(text: &str, offset: usize) -> (usize, String) {
     if let Some(h) = header(line) {
         return (line_no, indexed_header(&h, &mut counts.clone()));
     }
-    let key = line.split('=').next().unwrap_or("").trim().trim_matches('"');
+    let key = line
+        .split('=')
+        .next()
+        .unwrap_or("")
+        .trim()
+        .trim_matches('"');
     let field = match (table.is_empty(), key.is_empty()) {
         (true, _) => key.to_string(),
         (false, true) => table,
@@ -101,7 +109,9 @@ fn header(line: &str) -> Option<String> {
     if let Some(inner) = l.strip_prefix("[[").and_then(|s| s.strip_suffix("]]")) {
         Some(format!("[]{}", inner.trim()))
     } else {
-        l.strip_prefix('[').and_then(|s| s.strip_suffix(']')).map(|s| s.trim().to_string())
+        l.strip_prefix('[')
+            .and_then(|s| s.strip_suffix(']'))
+            .map(|s| s.trim().to_string())
     }
 }
 
@@ -143,8 +153,15 @@ fn line_of(text: &str, field: &str) -> Option<usize> {
 }
 
 fn scene_error(path: &Path, text: &str, field: &str, message: String) -> Error {
-    let location = line_of(text, field).map(|l| format!("line {l}: ")).unwrap_or_default();
-    Error::Scene { path: path.to_path_buf(), location, field: field.to_string(), message }
+    let location = line_of(text, field)
+        .map(|l| format!("line {l}: "))
+        .unwrap_or_default();
+    Error::Scene {
+        path: path.to_path_buf(),
+        location,
+        field: field.to_string(),
+        message,
+    }
 }
 
 /// Semantic checks serde cannot express. The first problem found is reported.
@@ -194,10 +211,16 @@ fn validate(l: &LoadedScene) -> Result<()> {
             || c[1] - h.radius <= d.origin[1]
             || c[1] + h.radius >= d.origin[1] + d.height
         {
-            return err(&f("center"), "the hole must lie strictly inside the domain".into());
+            return err(
+                &f("center"),
+                "the hole must lie strictly inside the domain".into(),
+            );
         }
         if h.segments != 0 && h.segments < 6 {
-            return err(&f("segments"), format!("need at least 6 segments, got {}", h.segments));
+            return err(
+                &f("segments"),
+                format!("need at least 6 segments, got {}", h.segments),
+            );
         }
         for (j, o) in d.holes.iter().enumerate().take(i) {
             let dist = ((c[0] - o.center[0]).powi(2) + (c[1] - o.center[1]).powi(2)).sqrt();
@@ -212,8 +235,12 @@ fn validate(l: &LoadedScene) -> Result<()> {
         non_negative("mesh.size", m.size)?;
         non_negative("mesh.size_near", m.size_near)?;
         non_negative("mesh.grading", m.grading)?;
+        non_negative("mesh.zone_size", m.zone_size)?;
         if !(m.min_angle >= 0.0 && m.min_angle <= 33.0) {
-            return err("mesh.min_angle", format!("must lie in [0, 33] degrees, got {}", m.min_angle));
+            return err(
+                "mesh.min_angle",
+                format!("must lie in [0, 33] degrees, got {}", m.min_angle),
+            );
         }
         let size = s.mesh_size();
         let est = 2.5 * d.width * d.height / (0.433 * s.mesh_size_near().powi(2).min(size * size));
@@ -237,7 +264,10 @@ fn validate(l: &LoadedScene) -> Result<()> {
         positive("solid.density", so.density)?;
         positive("solid.young", so.young)?;
         if !(so.poisson > -1.0 && so.poisson < 0.5) {
-            return err("solid.poisson", format!("must lie in (-1, 0.5), got {}", so.poisson));
+            return err(
+                "solid.poisson",
+                format!("must lie in (-1, 0.5), got {}", so.poisson),
+            );
         }
         non_negative("solid.damping", so.damping)?;
         non_negative("solid.viscous", so.viscous)?;
@@ -245,7 +275,10 @@ fn validate(l: &LoadedScene) -> Result<()> {
             positive("solid.dt", dt)?;
         }
         if !(so.dt_safety > 0.0 && so.dt_safety <= 1.0) {
-            return err("solid.dt_safety", format!("must lie in (0, 1], got {}", so.dt_safety));
+            return err(
+                "solid.dt_safety",
+                format!("must lie in (0, 1], got {}", so.dt_safety),
+            );
         }
     }
 
@@ -256,11 +289,17 @@ fn validate(l: &LoadedScene) -> Result<()> {
         positive("joints.tensile_strength", j.tensile_strength)?;
         non_negative("joints.cohesion", j.cohesion)?;
         if !(0.0..90.0).contains(&j.friction_angle) {
-            return err("joints.friction_angle", format!("must lie in [0, 90) degrees, got {}", j.friction_angle));
+            return err(
+                "joints.friction_angle",
+                format!("must lie in [0, 90) degrees, got {}", j.friction_angle),
+            );
         }
         if let Some(r) = j.residual_friction_angle {
             if !(0.0..90.0).contains(&r) {
-                return err("joints.residual_friction_angle", format!("must lie in [0, 90) degrees, got {r}"));
+                return err(
+                    "joints.residual_friction_angle",
+                    format!("must lie in [0, 90) degrees, got {r}"),
+                );
             }
         }
         positive("joints.GI", j.gi)?;
@@ -269,7 +308,10 @@ fn validate(l: &LoadedScene) -> Result<()> {
         positive("joints.shear_penalty", j.shear_penalty)?;
         for (i, z) in j.zones.iter().enumerate() {
             if z.len() < 3 {
-                return err(&format!("joints.zones[{i}]"), format!("a zone polygon needs at least 3 points, got {}", z.len()));
+                return err(
+                    &format!("joints.zones[{i}]"),
+                    format!("a zone polygon needs at least 3 points, got {}", z.len()),
+                );
             }
         }
     }
@@ -285,7 +327,12 @@ fn validate(l: &LoadedScene) -> Result<()> {
             for (h, hole) in d.holes.iter().enumerate() {
                 let r = ((p[0] - hole.center[0]).powi(2) + (p[1] - hole.center[1]).powi(2)).sqrt();
                 if r < hole.radius * (1.0 - 1e-6) {
-                    return err(&name(k), format!("point {p:?} lies inside hole {h}; start the fracture on the hole wall"));
+                    return err(
+                        &name(k),
+                        format!(
+                            "point {p:?} lies inside hole {h}; start the fracture on the hole wall"
+                        ),
+                    );
                 }
             }
         }
@@ -321,14 +368,23 @@ fn validate(l: &LoadedScene) -> Result<()> {
         if let Some(p) = b.pressure {
             finite2(&name("pressure"), [p, 0.0])?;
             if b.traction.is_some() {
-                return err(&name("pressure"), "give either traction or pressure, not both".into());
+                return err(
+                    &name("pressure"),
+                    "give either traction or pressure, not both".into(),
+                );
             }
         }
     }
 
     non_negative("contact.penalty", s.contact.penalty)?;
     if !(0.0..90.0).contains(&s.contact.friction_angle) {
-        return err("contact.friction_angle", format!("must lie in [0, 90) degrees, got {}", s.contact.friction_angle));
+        return err(
+            "contact.friction_angle",
+            format!(
+                "must lie in [0, 90) degrees, got {}",
+                s.contact.friction_angle
+            ),
+        );
     }
 
     if let Some(f) = &s.fluid {
@@ -338,23 +394,35 @@ fn validate(l: &LoadedScene) -> Result<()> {
         non_negative("fluid.gravity", f.gravity)?;
         positive("fluid.initial_aperture", f.initial_aperture)?;
         if !(f.safety > 0.0 && f.safety <= 1.0) {
-            return err("fluid.safety", format!("must lie in (0, 1], got {}", f.safety));
+            return err(
+                "fluid.safety",
+                format!("must lie in (0, 1], got {}", f.safety),
+            );
         }
         non_negative("fluid.dt", f.dt)?;
         if !(0.0..=1.0).contains(&f.initial_saturation) {
-            return err("fluid.initial_saturation", format!("must lie in [0, 1], got {}", f.initial_saturation));
+            return err(
+                "fluid.initial_saturation",
+                format!("must lie in [0, 1], got {}", f.initial_saturation),
+            );
         }
     }
 
     for (i, w) in s.wells.iter().enumerate() {
         let name = |k: &str| format!("wells[{i}].{k}");
         if w.points.len() < 2 {
-            return err(&name("points"), format!("a well needs at least 2 points, got {}", w.points.len()));
+            return err(
+                &name("points"),
+                format!("a well needs at least 2 points, got {}", w.points.len()),
+            );
         }
         for p in &w.points {
             finite2(&name("points"), *p)?;
             if !inside(*p) {
-                return err(&name("points"), format!("point {p:?} lies outside the domain"));
+                return err(
+                    &name("points"),
+                    format!("point {p:?} lies outside the domain"),
+                );
             }
         }
         positive(&name("aperture"), w.aperture)?;
@@ -363,7 +431,10 @@ fn validate(l: &LoadedScene) -> Result<()> {
     for (i, inj) in s.injection.iter().enumerate() {
         let name = |k: &str| format!("injection[{i}].{k}");
         if s.fluid.is_none() {
-            return err(&format!("injection[{i}]"), "an injection needs a [fluid] section".into());
+            return err(
+                &format!("injection[{i}]"),
+                "an injection needs a [fluid] section".into(),
+            );
         }
         let targets = inj.hole.is_some() as u8 + (inj.well.is_some() || inj.point.is_some()) as u8;
         if targets != 1 {
@@ -371,24 +442,38 @@ fn validate(l: &LoadedScene) -> Result<()> {
         }
         if let Some(h) = inj.hole {
             if h >= d.holes.len() {
-                return err(&name("hole"), format!("no hole {h}: the scene has {} hole(s)", d.holes.len()));
+                return err(
+                    &name("hole"),
+                    format!("no hole {h}: the scene has {} hole(s)", d.holes.len()),
+                );
             }
         }
         if let Some(w) = inj.well {
             if w >= s.wells.len() {
-                return err(&name("well"), format!("no well {w}: the scene has {} well(s)", s.wells.len()));
+                return err(
+                    &name("well"),
+                    format!("no well {w}: the scene has {} well(s)", s.wells.len()),
+                );
             }
         }
         if let Some(p) = inj.point {
             finite2(&name("point"), p)?;
             if !inside(p) {
-                return err(&name("point"), format!("point {p:?} lies outside the domain"));
+                return err(
+                    &name("point"),
+                    format!("point {p:?} lies outside the domain"),
+                );
             }
         }
         match (inj.rate, inj.pressure) {
             (Some(r), None) => finite2(&name("rate"), [r, 0.0])?,
             (None, Some(p)) => non_negative(&name("pressure"), p)?,
-            _ => return err(&format!("injection[{i}]"), "give exactly one of rate or pressure".into()),
+            _ => {
+                return err(
+                    &format!("injection[{i}]"),
+                    "give exactly one of rate or pressure".into(),
+                )
+            }
         }
         non_negative(&name("start"), inj.start)?;
     }

@@ -21,7 +21,12 @@ impl Model {
         let mesh = mesh_scene(&scene)?;
         let disc = Discretisation::build(&mesh, &scene.scene);
         let network = Network::build(&mesh, &disc, &scene.scene);
-        Ok(Model { scene, mesh, disc, network })
+        Ok(Model {
+            scene,
+            mesh,
+            disc,
+            network,
+        })
     }
 
     /// Loads a scene file and builds its model.

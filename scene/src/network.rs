@@ -79,7 +79,10 @@ impl Network {
         };
         for (j, v) in disc.joints.vertices.iter().enumerate() {
             net.edge_nodes.push([id[v[0] as usize], id[v[1] as usize]]);
-            net.edge_kind.push(EdgeKind::Joint { joint: j as u32, preset: disc.joints.fracture[j].is_some() });
+            net.edge_kind.push(EdgeKind::Joint {
+                joint: j as u32,
+                preset: disc.joints.fracture[j].is_some(),
+            });
             net.edge_length.push(len(v[0], v[1]));
         }
         for (w, edges) in mesh.wells.iter().enumerate() {

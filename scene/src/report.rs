@@ -29,11 +29,15 @@ impl Row {
         self
     }
     pub fn error(mut self, k: &str, v: f64) -> Self {
-        self.errors.get_or_insert_with(Map::new).insert(k.into(), num(v));
+        self.errors
+            .get_or_insert_with(Map::new)
+            .insert(k.into(), num(v));
         self
     }
     pub fn metric(mut self, k: &str, v: f64) -> Self {
-        self.metrics.get_or_insert_with(Map::new).insert(k.into(), num(v));
+        self.metrics
+            .get_or_insert_with(Map::new)
+            .insert(k.into(), num(v));
         self
     }
     pub fn tolerance(mut self, k: &str, v: f64) -> Self {
@@ -57,7 +61,9 @@ impl Row {
 
 /// NaN and infinities are not JSON: they are written as null (and fail any tolerance).
 fn num(v: f64) -> Value {
-    serde_json::Number::from_f64(v).map(Value::Number).unwrap_or(Value::Null)
+    serde_json::Number::from_f64(v)
+        .map(Value::Number)
+        .unwrap_or(Value::Null)
 }
 
 /// The result of one verification or benchmark case.
@@ -75,7 +81,12 @@ impl Report {
     /// A report whose `passed` is derived from its rows and any extra checks.
     pub fn new(case: &str, rows: Vec<Row>, extra_checks_passed: bool) -> Report {
         let passed = extra_checks_passed && rows.iter().all(Row::passed);
-        Report { case: case.into(), passed, rows, files: vec![] }
+        Report {
+            case: case.into(),
+            passed,
+            rows,
+            files: vec![],
+        }
     }
 }
 

@@ -85,6 +85,10 @@ pub struct MeshSettings {
     /// Growth of the target size with distance from the nearest feature (m per m).
     #[serde(default = "default_grading")]
     pub grading: f64,
+    /// Upper bound on the size inside the `[joints]` zones, m (0 = no bound): fractures that
+    /// grow through the zone meet an evenly fine mesh.
+    #[serde(default)]
+    pub zone_size: f64,
     /// Minimum interior angle the refinement enforces, degrees (≤ 33).
     #[serde(default = "default_min_angle")]
     pub min_angle: f64,
@@ -112,6 +116,7 @@ impl Default for MeshSettings {
             size: 0.0,
             size_near: 0.0,
             grading: default_grading(),
+            zone_size: 0.0,
             min_angle: default_min_angle(),
             max_triangles: default_max_triangles(),
             file: None,
@@ -288,7 +293,11 @@ pub struct Contact {
 
 impl Default for Contact {
     fn default() -> Self {
-        Contact { mode: ContactMode::Joints, penalty: default_penalty(), friction_angle: 0.0 }
+        Contact {
+            mode: ContactMode::Joints,
+            penalty: default_penalty(),
+            friction_angle: 0.0,
+        }
     }
 }
 

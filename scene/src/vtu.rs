@@ -26,15 +26,27 @@ pub struct Field<'a> {
 
 impl<'a> Field<'a> {
     pub fn scalar(name: &'a str, values: &'a [f64]) -> Self {
-        Field { name, components: 1, values: values.into() }
+        Field {
+            name,
+            components: 1,
+            values: values.into(),
+        }
     }
     /// A 2D vector written as 3 components (z = 0), as ParaView expects for glyphs.
     pub fn vector(name: &'a str, values: &[[f64; 2]]) -> Self {
         let flat: Vec<f64> = values.iter().flat_map(|v| [v[0], v[1], 0.0]).collect();
-        Field { name, components: 3, values: flat.into() }
+        Field {
+            name,
+            components: 3,
+            values: flat.into(),
+        }
     }
     pub fn components(name: &'a str, components: usize, values: Vec<f64>) -> Self {
-        Field { name, components, values: values.into() }
+        Field {
+            name,
+            components,
+            values: values.into(),
+        }
     }
 }
 
@@ -58,8 +70,15 @@ pub fn write_vtu(
     }
     let mut s = String::with_capacity(64 * (points.len() + n_cells));
     s.push_str("<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n<UnstructuredGrid>\n");
-    let _ = writeln!(s, "<Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">", points.len(), n_cells);
-    s.push_str("<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n");
+    let _ = writeln!(
+        s,
+        "<Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">",
+        points.len(),
+        n_cells
+    );
+    s.push_str(
+        "<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n",
+    );
     for p in points {
         let _ = writeln!(s, "{:?} {:?} 0", p[0], p[1]);
     }
@@ -131,7 +150,10 @@ impl Pvd {
     pub fn write(&self, path: &Path) -> Result<()> {
         let mut s = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
         for (t, part, file) in &self.entries {
-            let _ = writeln!(s, "<DataSet timestep=\"{t:?}\" part=\"{part}\" file=\"{file}\"/>");
+            let _ = writeln!(
+                s,
+                "<DataSet timestep=\"{t:?}\" part=\"{part}\" file=\"{file}\"/>"
+            );
         }
         s.push_str("</Collection>\n</VTKFile>\n");
         std::fs::write(path, s).map_err(|e| Error::io(path, e))
@@ -158,21 +180,31 @@ pub fn read_vtu(path: &Path) -> Result<VtuData> {
     let mut section = "";
     let mut rest = text.as_str();
     while let Some(start) = rest.find('<') {
-        let end = rest[start..].find('>').ok_or_else(|| bad("unterminated tag"))? + start;
+        let end = rest[start..]
+            .find('>')
+            .ok_or_else(|| bad("unterminated tag"))?
+            + start;
         let tag = &rest[start + 1..end];
         rest = &rest[end + 1..];
         let name = tag.split_whitespace().next().unwrap_or("");
-        if let Some(s) = ["Points", "Cells", "PointData", "CellData"].into_iter().find(|s| *s == name) {
+        if let Some(s) = ["Points", "Cells", "PointData", "CellData"]
+            .into_iter()
+            .find(|s| *s == name)
+        {
             section = s;
         }
         if !tag.starts_with("DataArray") {
             continue;
         }
         let attr = |name: &str| {
-            tag.split_whitespace()
-                .find_map(|kv| kv.strip_prefix(&format!("{name}=\"")).map(|v| v.trim_end_matches('"').to_string()))
+            tag.split_whitespace().find_map(|kv| {
+                kv.strip_prefix(&format!("{name}=\""))
+                    .map(|v| v.trim_end_matches('"').to_string())
+            })
         };
-        let close = rest.find("</DataArray>").ok_or_else(|| bad("unterminated DataArray"))?;
+        let close = rest
+            .find("</DataArray>")
+            .ok_or_else(|| bad("unterminated DataArray"))?;
         let body = &rest[..close];
         rest = &rest[close..];
         let nums: Vec<f64> = body
@@ -180,10 +212,14 @@ pub fn read_vtu(path: &Path) -> Result<VtuData> {
             .map(|t| t.parse::<f64>())
             .collect::<std::result::Result<_, _>>()
             .map_err(|_| bad("non-numeric data"))?;
-        let comps: usize = attr("NumberOfComponents").and_then(|c| c.parse().ok()).unwrap_or(1);
+        let comps: usize = attr("NumberOfComponents")
+            .and_then(|c| c.parse().ok())
+            .unwrap_or(1);
         match (section, attr("Name").as_deref()) {
             ("Points", _) => out.points = nums.chunks(3).map(|c| [c[0], c[1], c[2]]).collect(),
-            ("Cells", Some("connectivity")) => out.connectivity = nums.iter().map(|&v| v as i64).collect(),
+            ("Cells", Some("connectivity")) => {
+                out.connectivity = nums.iter().map(|&v| v as i64).collect()
+            }
             ("Cells", Some("offsets")) => out.offsets = nums.iter().map(|&v| v as i64).collect(),
             ("Cells", Some("types")) => out.types = nums.iter().map(|&v| v as u8).collect(),
             ("PointData", Some(n)) => {

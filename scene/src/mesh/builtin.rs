@@ -11,7 +11,9 @@
 use super::Mesh;
 use crate::error::Result;
 use crate::load::LoadedScene;
-use spade::{AngleLimit, ConstrainedDelaunayTriangulation, Point2, RefinementParameters, Triangulation};
+use spade::{
+    AngleLimit, ConstrainedDelaunayTriangulation, Point2, RefinementParameters, Triangulation,
+};
 
 type Cdt = ConstrainedDelaunayTriangulation<Point2<f64>>;
 
@@ -25,6 +27,9 @@ pub struct SizeField {
     pub segments: Vec<[[f64; 2]; 2]>,
     /// Feature circles (holes): centre and radius, m.
     pub circles: Vec<([f64; 2], f64)>,
+    /// Joint-zone polygons inside which the size is at most `zone_size`, m.
+    pub zones: Vec<Vec<[f64; 2]>>,
+    pub zone_size: f64,
 }
 
 impl SizeField {
@@ -39,23 +44,48 @@ impl SizeField {
             size_near: s.mesh_size_near(),
             grading: s.mesh.grading,
             segments,
-            circles: s.domain.holes.iter().map(|h| (h.center, h.radius)).collect(),
+            circles: s
+                .domain
+                .holes
+                .iter()
+                .map(|h| (h.center, h.radius))
+                .collect(),
+            zones: s
+                .joints
+                .as_ref()
+                .map(|j| j.zones.clone())
+                .unwrap_or_default(),
+            zone_size: s.mesh.zone_size,
         }
     }
 
-    /// Target edge length at `p`, m.
+    /// Target edge length at `p`, m. Continuous: outside a zone the zone bound grows with the
+    /// distance to it at the same rate as near features.
     pub fn at(&self, p: [f64; 2]) -> f64 {
-        if self.size_near >= self.size || (self.segments.is_empty() && self.circles.is_empty()) {
-            return self.size;
+        let mut h = self.size;
+        if self.zone_size > 0.0 {
+            for z in &self.zones {
+                let d = if point_in_polygon(p, z) {
+                    0.0
+                } else {
+                    (0..z.len())
+                        .map(|k| dist_to_segment(p, z[k], z[(k + 1) % z.len()]))
+                        .fold(f64::INFINITY, f64::min)
+                };
+                h = h.min(self.zone_size + self.grading * d);
+            }
         }
-        let mut d = f64::INFINITY;
-        for s in &self.segments {
-            d = d.min(dist_to_segment(p, s[0], s[1]));
+        if self.size_near < h {
+            let mut d = f64::INFINITY;
+            for s in &self.segments {
+                d = d.min(dist_to_segment(p, s[0], s[1]));
+            }
+            for (c, r) in &self.circles {
+                d = d.min((dist(p, *c) - r).abs());
+            }
+            h = h.min(self.size_near + self.grading * d);
         }
-        for (c, r) in &self.circles {
-            d = d.min((dist(p, *c) - r).abs());
-        }
-        (self.size_near + self.grading * d).min(self.size)
+        h
     }
 }
 
@@ -126,14 +156,29 @@ pub fn mesh_scene_geometry(scene: &LoadedScene) -> Result<Mesh> {
 
     let corners = [[x0, y0], [x1, y0], [x1, y1], [x0, y1]];
     let mut lines: Vec<Line> = (0..4)
-        .map(|k| Line { a: corners[k], b: corners[(k + 1) % 4], tag: Tag::Side(k), splits: vec![] })
+        .map(|k| Line {
+            a: corners[k],
+            b: corners[(k + 1) % 4],
+            tag: Tag::Side(k),
+            splits: vec![],
+        })
         .collect();
     for (i, f) in s.fractures.iter().enumerate() {
-        lines.push(Line { a: f.from, b: f.to, tag: Tag::Fracture(i), splits: vec![] });
+        lines.push(Line {
+            a: f.from,
+            b: f.to,
+            tag: Tag::Fracture(i),
+            splits: vec![],
+        });
     }
     for (i, w) in s.wells.iter().enumerate() {
         for p in w.points.windows(2) {
-            lines.push(Line { a: p[0], b: p[1], tag: Tag::Well(i), splits: vec![] });
+            lines.push(Line {
+                a: p[0],
+                b: p[1],
+                tag: Tag::Well(i),
+                splits: vec![],
+            });
         }
     }
     let n_features = lines.len();
@@ -175,21 +220,36 @@ pub fn mesh_scene_geometry(scene: &LoadedScene) -> Result<Mesh> {
         for l in &lines[4..n_features] {
             for p in [l.a, l.b] {
                 if (dist(p, c) - hole.radius).abs() < 1e-6 * hole.radius {
-                    extra.push(((p[1] - c[1]).atan2(p[0] - c[0]).rem_euclid(2.0 * std::f64::consts::PI), p));
+                    extra.push((
+                        (p[1] - c[1])
+                            .atan2(p[0] - c[0])
+                            .rem_euclid(2.0 * std::f64::consts::PI),
+                        p,
+                    ));
                 }
             }
         }
         let mut pts: Vec<(f64, [f64; 2])> = (0..n)
             .map(|k| k as f64 * step)
             .filter(|a| extra.iter().all(|(e, _)| angle_gap(*a, *e) > 0.3 * step))
-            .map(|a| (a, [c[0] + hole.radius * a.cos(), c[1] + hole.radius * a.sin()]))
+            .map(|a| {
+                (
+                    a,
+                    [c[0] + hole.radius * a.cos(), c[1] + hole.radius * a.sin()],
+                )
+            })
             .collect();
         pts.extend(extra);
         pts.sort_by(|a, b| a.0.total_cmp(&b.0));
         pts.dedup_by(|a, b| dist(a.1, b.1) < tol);
         let poly: Vec<[f64; 2]> = pts.into_iter().map(|(_, p)| p).collect();
         for k in 0..poly.len() {
-            lines.push(Line { a: poly[k], b: poly[(k + 1) % poly.len()], tag: Tag::Hole(h), splits: vec![] });
+            lines.push(Line {
+                a: poly[k],
+                b: poly[(k + 1) % poly.len()],
+                tag: Tag::Hole(h),
+                splits: vec![],
+            });
         }
         hole_polys.push(poly);
     }
@@ -214,7 +274,12 @@ pub fn mesh_scene_geometry(scene: &LoadedScene) -> Result<Mesh> {
             .iter()
             .map(|p| cdt.insert(Point2::new(p[0], p[1])))
             .collect::<std::result::Result<_, _>>()
-            .map_err(|e| scene.error("domain", format!("the mesher could not insert a point: {e:?}")))?;
+            .map_err(|e| {
+                scene.error(
+                    "domain",
+                    format!("the mesher could not insert a point: {e:?}"),
+                )
+            })?;
         for w in handles.windows(2) {
             if w[0] != w[1] {
                 cdt.add_constraint_and_split(w[0], w[1], |p| p);
@@ -242,17 +307,27 @@ pub fn mesh_scene_geometry(scene: &LoadedScene) -> Result<Mesh> {
                 let h = 0.5 * 3f64.sqrt() * len;
                 let p = [m[0] + side * h * n[0], m[1] + side * h * n[1]];
                 let clear = 0.45 * len;
-                let inside = p[0] > x0 + clear && p[0] < x1 - clear && p[1] > y0 + clear && p[1] < y1 - clear;
+                let inside = p[0] > x0 + clear
+                    && p[0] < x1 - clear
+                    && p[1] > y0 + clear
+                    && p[1] < y1 - clear;
                 if !inside || in_hole(p) {
                     continue;
                 }
-                let near_line = lines.iter().enumerate().any(|(k, l)| k != li && dist_to_segment(p, l.a, l.b) < clear);
+                let near_line = lines
+                    .iter()
+                    .enumerate()
+                    .any(|(k, l)| k != li && dist_to_segment(p, l.a, l.b) < clear);
                 if near_line || layer.any_within(p, 0.6 * len) {
                     continue;
                 }
                 layer.insert(p);
-                cdt.insert(Point2::new(p[0], p[1]))
-                    .map_err(|e| scene.error("mesh", format!("the mesher could not insert a point: {e:?}")))?;
+                cdt.insert(Point2::new(p[0], p[1])).map_err(|e| {
+                    scene.error(
+                        "mesh",
+                        format!("the mesher could not insert a point: {e:?}"),
+                    )
+                })?;
             }
         }
     }
@@ -265,7 +340,10 @@ pub fn mesh_scene_geometry(scene: &LoadedScene) -> Result<Mesh> {
                 let p = v.position();
                 [p.x, p.y]
             });
-            let c = [(v[0][0] + v[1][0] + v[2][0]) / 3.0, (v[0][1] + v[1][1] + v[2][1]) / 3.0];
+            let c = [
+                (v[0][0] + v[1][0] + v[2][0]) / 3.0,
+                (v[0][1] + v[1][1] + v[2][1]) / 3.0,
+            ];
             let longest = dist(v[0], v[1]).max(dist(v[1], v[2])).max(dist(v[2], v[0]));
             if longest <= 1.3 * field.at(c) || in_hole(c) {
                 continue;
@@ -290,13 +368,20 @@ pub fn mesh_scene_geometry(scene: &LoadedScene) -> Result<Mesh> {
             return Err(too_many(scene, max_tris));
         }
         for c in new_points {
-            cdt.insert(Point2::new(c[0], c[1]))
-                .map_err(|e| scene.error("mesh", format!("the mesher could not insert a point: {e:?}")))?;
+            cdt.insert(Point2::new(c[0], c[1])).map_err(|e| {
+                scene.error(
+                    "mesh",
+                    format!("the mesher could not insert a point: {e:?}"),
+                )
+            })?;
         }
     }
 
     // Angle refinement.
-    let h_min = field.size_near.min(field.size);
+    let h_min = [field.size_near, field.size, field.zone_size]
+        .into_iter()
+        .filter(|h| *h > 0.0)
+        .fold(f64::INFINITY, f64::min);
     let params = RefinementParameters::<f64>::new()
         .with_angle_limit(AngleLimit::from_deg(s.mesh.min_angle))
         .with_min_required_area(0.002 * h_min * h_min)
@@ -314,7 +399,10 @@ pub fn mesh_scene_geometry(scene: &LoadedScene) -> Result<Mesh> {
             let q = v.position();
             [q.x, q.y]
         });
-        let c = [(p[0][0] + p[1][0] + p[2][0]) / 3.0, (p[0][1] + p[1][1] + p[2][1]) / 3.0];
+        let c = [
+            (p[0][0] + p[1][0] + p[2][0]) / 3.0,
+            (p[0][1] + p[1][1] + p[2][1]) / 3.0,
+        ];
         if !in_hole(c) {
             tris_raw.push(v.map(|v| v.fix().index()));
         }
@@ -361,7 +449,8 @@ pub fn mesh_scene_geometry(scene: &LoadedScene) -> Result<Mesh> {
         let (pa, pb) = (mesh.points[ia as usize], mesh.points[ib as usize]);
         let edge_tol = 1e-7 * scale;
         for l in &lines {
-            if dist_to_segment(pa, l.a, l.b) < edge_tol && dist_to_segment(pb, l.a, l.b) < edge_tol {
+            if dist_to_segment(pa, l.a, l.b) < edge_tol && dist_to_segment(pb, l.a, l.b) < edge_tol
+            {
                 let group = match l.tag {
                     Tag::Side(k) => &mut sides[k],
                     Tag::Hole(h) => &mut mesh.holes[h],
@@ -424,7 +513,9 @@ pub(crate) fn point_in_polygon(p: [f64; 2], poly: &[[f64; 2]]) -> bool {
     let n = poly.len();
     for i in 0..n {
         let (a, b) = (poly[i], poly[(i + n - 1) % n]);
-        if (a[1] > p[1]) != (b[1] > p[1]) && p[0] < (b[0] - a[0]) * (p[1] - a[1]) / (b[1] - a[1]) + a[0] {
+        if (a[1] > p[1]) != (b[1] > p[1])
+            && p[0] < (b[0] - a[0]) * (p[1] - a[1]) / (b[1] - a[1]) + a[0]
+        {
             inside = !inside;
         }
     }
@@ -439,10 +530,16 @@ struct Grid {
 
 impl Grid {
     fn new(cell: f64) -> Self {
-        Grid { cell, buckets: Default::default() }
+        Grid {
+            cell,
+            buckets: Default::default(),
+        }
     }
     fn key(&self, p: [f64; 2]) -> (i64, i64) {
-        ((p[0] / self.cell).floor() as i64, (p[1] / self.cell).floor() as i64)
+        (
+            (p[0] / self.cell).floor() as i64,
+            (p[1] / self.cell).floor() as i64,
+        )
     }
     fn insert(&mut self, p: [f64; 2]) {
         let k = self.key(p);
@@ -452,8 +549,11 @@ impl Grid {
         let (i, j) = self.key(p);
         let reach = (r / self.cell).ceil() as i64;
         (i - reach..=i + reach).any(|a| {
-            (j - reach..=j + reach)
-                .any(|b| self.buckets.get(&(a, b)).is_some_and(|v| v.iter().any(|q| dist(*q, p) < r)))
+            (j - reach..=j + reach).any(|b| {
+                self.buckets
+                    .get(&(a, b))
+                    .is_some_and(|v| v.iter().any(|q| dist(*q, p) < r))
+            })
         })
     }
 }

@@ -22,20 +22,62 @@ use std::path::Path;
 /// Reads a Gmsh 4.1 mesh for `scene`.
 pub fn read_gmsh(path: &Path, scene: &LoadedScene) -> Result<Mesh> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    let bad = |message: String| Error::Mesh { path: path.to_path_buf(), message };
-    let msh = mshio::parse_msh_bytes(&bytes)
-        .map_err(|e| bad(format!("not a readable Gmsh 4.1 file: {}", first_line(&format!("{e:?}")))))?;
+    let bad = |message: String| Error::Mesh {
+        path: path.to_path_buf(),
+        message,
+    };
+    let msh = mshio::parse_msh_bytes(&bytes).map_err(|e| {
+        bad(format!(
+            "not a readable Gmsh 4.1 file: {}",
+            first_line(&format!("{e:?}"))
+        ))
+    })?;
     let names = physical_names(&bytes);
-    let name_of = |dim: i32, tag: i32| names.get(&(dim, tag)).cloned().unwrap_or(format!("physical:{tag}"));
+    let name_of = |dim: i32, tag: i32| {
+        names
+            .get(&(dim, tag))
+            .cloned()
+            .unwrap_or(format!("physical:{tag}"))
+    };
 
-    let entities = msh.data.entities.as_ref().ok_or_else(|| bad("the file has no $Entities section".into()))?;
-    let curve_groups: HashMap<i32, Vec<String>> =
-        entities.curves.iter().map(|c| (c.tag, c.physical_tags.iter().map(|&t| name_of(1, t.abs())).collect())).collect();
-    let surface_groups: HashMap<i32, Vec<String>> =
-        entities.surfaces.iter().map(|c| (c.tag, c.physical_tags.iter().map(|&t| name_of(2, t.abs())).collect())).collect();
+    let entities = msh
+        .data
+        .entities
+        .as_ref()
+        .ok_or_else(|| bad("the file has no $Entities section".into()))?;
+    let curve_groups: HashMap<i32, Vec<String>> = entities
+        .curves
+        .iter()
+        .map(|c| {
+            (
+                c.tag,
+                c.physical_tags
+                    .iter()
+                    .map(|&t| name_of(1, t.abs()))
+                    .collect(),
+            )
+        })
+        .collect();
+    let surface_groups: HashMap<i32, Vec<String>> = entities
+        .surfaces
+        .iter()
+        .map(|c| {
+            (
+                c.tag,
+                c.physical_tags
+                    .iter()
+                    .map(|&t| name_of(2, t.abs()))
+                    .collect(),
+            )
+        })
+        .collect();
 
     // Nodes: tag → coordinates.
-    let nodes = msh.data.nodes.as_ref().ok_or_else(|| bad("the file has no $Nodes section".into()))?;
+    let nodes = msh
+        .data
+        .nodes
+        .as_ref()
+        .ok_or_else(|| bad("the file has no $Nodes section".into()))?;
     let mut coords: BTreeMap<u64, [f64; 2]> = BTreeMap::new();
     let mut next_tag = nodes.min_node_tag;
     for block in &nodes.node_blocks {
@@ -59,7 +101,11 @@ pub fn read_gmsh(path: &Path, scene: &LoadedScene) -> Result<Mesh> {
         }
     }
 
-    let elements = msh.data.elements.as_ref().ok_or_else(|| bad("the file has no $Elements section".into()))?;
+    let elements = msh
+        .data
+        .elements
+        .as_ref()
+        .ok_or_else(|| bad("the file has no $Elements section".into()))?;
     let mut tris_tags: Vec<([u64; 3], bool)> = vec![];
     let mut lines: Vec<([u64; 2], String)> = vec![];
     for block in &elements.element_blocks {
@@ -94,7 +140,9 @@ pub fn read_gmsh(path: &Path, scene: &LoadedScene) -> Result<Mesh> {
     for (t, _) in &tris_tags {
         for tag in t {
             if !coords.contains_key(tag) {
-                return Err(bad(format!("a triangle refers to node {tag}, which is not defined")));
+                return Err(bad(format!(
+                    "a triangle refers to node {tag}, which is not defined"
+                )));
             }
             index.insert(*tag, 0);
         }
@@ -126,7 +174,9 @@ pub fn read_gmsh(path: &Path, scene: &LoadedScene) -> Result<Mesh> {
     let indexed = |n: u64| index.get(&n).copied();
     for (l, name) in lines {
         let (Some(a), Some(b)) = (indexed(l[0]), indexed(l[1])) else {
-            return Err(bad(format!("line element on '{name}' uses a node that no triangle uses")));
+            return Err(bad(format!(
+                "line element on '{name}' uses a node that no triangle uses"
+            )));
         };
         let numbered = |prefix: &str| -> Option<usize> {
             if name == prefix {
@@ -163,13 +213,21 @@ pub fn read_gmsh(path: &Path, scene: &LoadedScene) -> Result<Mesh> {
     if mesh.holes.len() != s.domain.holes.len() {
         return Err(scene.error(
             "domain.holes",
-            format!("the mesh has {} hole group(s) (hole:N) but the scene lists {}", mesh.holes.len(), s.domain.holes.len()),
+            format!(
+                "the mesh has {} hole group(s) (hole:N) but the scene lists {}",
+                mesh.holes.len(),
+                s.domain.holes.len()
+            ),
         ));
     }
     if mesh.wells.len() > s.wells.len() {
         return Err(scene.error(
             "wells",
-            format!("the mesh has {} well group(s) (well:N) but the scene lists {}", mesh.wells.len(), s.wells.len()),
+            format!(
+                "the mesh has {} well group(s) (well:N) but the scene lists {}",
+                mesh.wells.len(),
+                s.wells.len()
+            ),
         ));
     }
     let well_starts: Vec<[f64; 2]> = s.wells.iter().map(|w| w.points[0]).collect();
@@ -185,11 +243,17 @@ fn first_line(s: &str) -> String {
 fn physical_names(bytes: &[u8]) -> HashMap<(i32, i32), String> {
     let mut out = HashMap::new();
     let text = String::from_utf8_lossy(bytes);
-    let Some(start) = text.find("$PhysicalNames") else { return out };
-    let Some(end) = text[start..].find("$EndPhysicalNames") else { return out };
+    let Some(start) = text.find("$PhysicalNames") else {
+        return out;
+    };
+    let Some(end) = text[start..].find("$EndPhysicalNames") else {
+        return out;
+    };
     for line in text[start..start + end].lines().skip(2) {
         let mut parts = line.splitn(3, char::is_whitespace);
-        let (Some(d), Some(t), Some(n)) = (parts.next(), parts.next(), parts.next()) else { continue };
+        let (Some(d), Some(t), Some(n)) = (parts.next(), parts.next(), parts.next()) else {
+            continue;
+        };
         if let (Ok(d), Ok(t)) = (d.parse(), t.parse()) {
             out.insert((d, t), n.trim().trim_matches('"').to_string());
         }

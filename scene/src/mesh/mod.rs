@@ -4,8 +4,8 @@ mod builtin;
 mod gmsh;
 mod quality;
 
-pub use builtin::{mesh_scene_geometry, SizeField};
 pub(crate) use builtin::point_in_polygon;
+pub use builtin::{mesh_scene_geometry, SizeField};
 pub use gmsh::read_gmsh;
 pub use quality::Quality;
 
@@ -39,7 +39,10 @@ pub struct Mesh {
 impl Mesh {
     /// Edges of a named boundary: `left`/`right`/`top`/`bottom`/Gmsh name, or `hole:N`.
     pub fn boundary_edges(&self, name: &str) -> Option<&[[u32; 2]]> {
-        if let Some(n) = name.strip_prefix("hole:").and_then(|n| n.parse::<usize>().ok()) {
+        if let Some(n) = name
+            .strip_prefix("hole:")
+            .and_then(|n| n.parse::<usize>().ok())
+        {
             return self.holes.get(n).map(|v| v.as_slice());
         }
         self.boundaries.get(name).map(|v| v.as_slice())
@@ -58,7 +61,12 @@ impl Mesh {
                 h.update(v.to_le_bytes());
             }
         }
-        let groups = self.boundaries.values().chain(&self.holes).chain(&self.fractures).chain(&self.wells);
+        let groups = self
+            .boundaries
+            .values()
+            .chain(&self.holes)
+            .chain(&self.fractures)
+            .chain(&self.wells);
         for g in groups {
             h.update((g.len() as u64).to_le_bytes());
             for e in g {
@@ -109,23 +117,23 @@ pub(crate) fn finish(mesh: &mut Mesh, fracture_starts: &[[f64; 2]], well_starts:
         orient(edges);
     }
     let nearest = |points: &[[f64; 2]], edges: &[[u32; 2]], p: [f64; 2]| {
-        edges
-            .iter()
-            .flatten()
-            .copied()
-            .min_by(|&a, &b| {
-                let (pa, pb) = (points[a as usize], points[b as usize]);
-                let da = (pa[0] - p[0]).hypot(pa[1] - p[1]);
-                let db = (pb[0] - p[0]).hypot(pb[1] - p[1]);
-                da.total_cmp(&db).then(a.cmp(&b))
-            })
+        edges.iter().flatten().copied().min_by(|&a, &b| {
+            let (pa, pb) = (points[a as usize], points[b as usize]);
+            let da = (pa[0] - p[0]).hypot(pa[1] - p[1]);
+            let db = (pb[0] - p[0]).hypot(pb[1] - p[1]);
+            da.total_cmp(&db).then(a.cmp(&b))
+        })
     };
     for (i, edges) in mesh.fractures.iter_mut().enumerate() {
-        let start = fracture_starts.get(i).and_then(|&p| nearest(&mesh.points, edges, p));
+        let start = fracture_starts
+            .get(i)
+            .and_then(|&p| nearest(&mesh.points, edges, p));
         *edges = chain(edges, false, start);
     }
     for (i, edges) in mesh.wells.iter_mut().enumerate() {
-        let start = well_starts.get(i).and_then(|&p| nearest(&mesh.points, edges, p));
+        let start = well_starts
+            .get(i)
+            .and_then(|&p| nearest(&mesh.points, edges, p));
         *edges = chain(edges, false, start);
     }
 }
@@ -151,9 +159,14 @@ fn chain(edges: &[[u32; 2]], oriented: bool, start: Option<u32>) -> Vec<[u32; 2]
         let s = next_start.take().unwrap_or_else(|| {
             let free = |v: &u32| adj[v].iter().any(|&(_, k)| !used[k]);
             let pick = if oriented {
-                indeg.iter().find(|(v, &d)| d == 0 && adj.contains_key(v) && free(v)).map(|(v, _)| *v)
+                indeg
+                    .iter()
+                    .find(|(v, &d)| d == 0 && adj.contains_key(v) && free(v))
+                    .map(|(v, _)| *v)
             } else {
-                adj.iter().find(|(v, n)| n.len() == 1 && free(v)).map(|(v, _)| *v)
+                adj.iter()
+                    .find(|(v, n)| n.len() == 1 && free(v))
+                    .map(|(v, _)| *v)
             };
             pick.unwrap_or_else(|| *adj.keys().find(|v| free(v)).unwrap())
         });
