@@ -64,7 +64,7 @@ pub fn parse(path: impl AsRef<Path>, text: String) -> Result<LoadedScene> {
                 path,
                 location,
                 field,
-                message: e.message().trim().to_string(),
+                message: e.message().trim().lines().map(str::trim).collect::<Vec<_>>().join("; "),
             });
         }
     };

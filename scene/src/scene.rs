@@ -217,6 +217,10 @@ pub struct Fracture {
     /// Aperture used when the fracture is rigid (fluid-only scenes), m; 0 = `fluid.initial_aperture`.
     #[serde(default)]
     pub aperture: f64,
+    /// Fluid pressure on the fracture faces in solid-only runs (scenes without `[fluid]`), Pa;
+    /// loads the faces like a fluid would (paper eqs. 16–18). Ignored when `[fluid]` is present.
+    #[serde(default)]
+    pub pressure: f64,
 }
 
 /// How the in-situ stress is brought into the model before injection starts.
