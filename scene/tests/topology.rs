@@ -100,7 +100,9 @@ fn joint_zone_polygon_limits_joints() {
     let d = Discretisation::build(&mesh, &s);
     assert_eq!(d.in_zone, vec![true, true, false, false]);
     assert_eq!(d.joints.vertices, vec![[1, 4]], "only the edge between the two zone triangles");
-    assert_eq!(d.n_nodes(), 7, "vertices 1 and 4 are split once");
+    // Vertex 1 is split; vertex 4 keeps one node: its triangles connect the other way round.
+    assert_eq!(d.n_nodes(), 6);
+    assert_eq!((d.nodes_of_vertex(1).len(), d.nodes_of_vertex(4).len()), (2, 1));
 }
 
 #[test]
