@@ -77,3 +77,26 @@ def test_every_shipped_scene_checks(fdem):
 def test_verify_unknown_case_is_an_error(fdem):
     proc = fdem("verify", "no-such-case", check=False)
     assert proc.returncode != 0 and "unknown case" in proc.stderr
+
+
+def test_vtu_opens_in_an_independent_reader(fdem, tmp_path):
+    """meshio (the reader many VTK tools share) opens our VTU files."""
+    import meshio
+
+    fdem("mesh", ROOT / "scenes/flow1d.toml", "--out", tmp_path)
+    m = meshio.read(tmp_path / "mesh.vtu")
+    tri = m.cells_dict["triangle"]
+    q = json.loads((tmp_path / "quality.json").read_text())["quality"]
+    assert tri.shape == (q["n_triangles"], 3)
+    area = m.cell_data_dict["area"]["triangle"].ravel()
+    p = m.points
+    cross = (p[tri[:, 1], 0] - p[tri[:, 0], 0]) * (p[tri[:, 2], 1] - p[tri[:, 0], 1]) - (
+        p[tri[:, 2], 0] - p[tri[:, 0], 0]
+    ) * (p[tri[:, 1], 1] - p[tri[:, 0], 1])
+    np.testing.assert_allclose(area, 0.5 * cross, rtol=1e-12)
+    assert abs(area.sum() - 0.2) < 1e-12, "the 1 m x 0.2 m sample is covered exactly"
+    lines = meshio.read(tmp_path / "features.vtu")
+    kind = lines.cell_data_dict["kind"]["line"].ravel()
+    fracture = lines.cells_dict["line"][kind == 2]
+    length = np.linalg.norm(lines.points[fracture[:, 0]] - lines.points[fracture[:, 1]], axis=1).sum()
+    assert abs(length - 1.0) < 1e-12, "fracture line cells cover the 1 m fracture"
