@@ -35,28 +35,23 @@ enum Command {
     /// Validate a scene and its mesh without running anything.
     Check { scene: PathBuf },
     /// Run verification cases against analytical solutions.
-    Verify {
-        /// Case name, or `all`.
-        case: Option<String>,
-        /// List the cases.
-        #[arg(long)]
-        list: bool,
-        /// Print the result as one JSON object on stdout.
-        #[arg(long)]
-        json: bool,
-        #[command(flatten)]
-        opts: cli::CaseArgs,
-    },
+    Verify(CaseCommand),
     /// Run benchmarks (release builds; timing is reported, never asserted).
-    Bench {
-        case: Option<String>,
-        #[arg(long)]
-        list: bool,
-        #[arg(long)]
-        json: bool,
-        #[command(flatten)]
-        opts: cli::CaseArgs,
-    },
+    Bench(CaseCommand),
+}
+
+#[derive(clap::Args)]
+struct CaseCommand {
+    /// Case name, or `all`.
+    case: Option<String>,
+    /// List the cases.
+    #[arg(long)]
+    list: bool,
+    /// Print the result as one JSON object on stdout.
+    #[arg(long)]
+    json: bool,
+    #[command(flatten)]
+    opts: cli::CaseArgs,
 }
 
 fn main() -> ExitCode {
@@ -65,18 +60,20 @@ fn main() -> ExitCode {
         Command::Mesh { scene, out } => cli::mesh(&scene, &out),
         Command::Network { scene, out } => cli::network(&scene, &out),
         Command::Check { scene } => cli::check(&scene),
-        Command::Verify {
-            case,
-            list,
-            json,
-            opts,
-        } => cli::run_cases(&fdem_coupler::cases::verify(), case, list, json, &opts),
-        Command::Bench {
-            case,
-            list,
-            json,
-            opts,
-        } => cli::run_cases(&fdem_coupler::cases::bench(), case, list, json, &opts),
+        Command::Verify(c) => cli::run_cases(
+            &fdem_coupler::cases::verify(),
+            c.case,
+            c.list,
+            c.json,
+            &c.opts,
+        ),
+        Command::Bench(c) => cli::run_cases(
+            &fdem_coupler::cases::bench(),
+            c.case,
+            c.list,
+            c.json,
+            &c.opts,
+        ),
     };
     match result {
         Ok(code) => code,
