@@ -4,12 +4,14 @@ use fdem_scene::report::Case;
 
 /// Verification cases, in `--list` order.
 pub fn verify() -> Vec<Case> {
-    let cases = Vec::new();
+    let mut cases = Vec::new();
+    cases.extend(fdem_fluid::verify_cases());
     cases
 }
 
 /// Benchmark cases, in `--list` order.
 pub fn bench() -> Vec<Case> {
-    let cases = Vec::new();
+    let mut cases = Vec::new();
+    cases.extend(fdem_fluid::bench_cases());
     cases
 }

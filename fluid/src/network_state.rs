@@ -1,0 +1,181 @@
+//! The geometry the solid hands over each sync window (DESIGN §7), turned into what the flow
+//! needs: per-edge permeability factors and volumes, per-cell volumes, and the wet network.
+//!
+//! Input arrays (`aperture_start`, `aperture_end`, `edge_length`, `broken`, one entry per
+//! hydraulic edge) are checked: a wrong length, a NaN or infinite aperture, or a non-positive
+//! or non-finite length is an error that names the array and the edge. Apertures of 0 or below
+//! (closed or overlapping faces) are legal and raised to the floor δ₀ (`fluid.initial_aperture`).
+//!
+//! **Active** edges are well edges and joint edges that are preset fractures or flagged broken.
+//! **Wet** edges are the active edges connected to a cell with a boundary condition through
+//! active edges; a cell is wet when it is such a condition's cell or touches a wet edge. Only wet
+//! cells and edges take part in the flow (DESIGN §3: model only what is needed).
+
+use crate::physics::Params;
+use crate::topology::Topology;
+use fdem_scene::network::EdgeKind;
+use fdem_scene::{Error, Result};
+
+/// Per-edge and per-cell geometry of the current window. Structure of arrays.
+#[derive(Debug, Clone, Default)]
+pub struct NetworkState {
+    /// Edge is a well or a broken / preset joint.
+    pub active: Vec<bool>,
+    /// Edge is active and connected to a boundary condition.
+    pub wet: Vec<bool>,
+    /// Permeability factor k = δ³/(12 μ l) (paper eqs. 11, 19), m²/(Pa·s).
+    pub k: Vec<f64>,
+    /// Gravity head ρ g (y_b − y_a) of each edge, Pa (paper eq. 10).
+    pub head: Vec<f64>,
+    /// Fluid volume of each wet edge (mean floored aperture × length), m² per unit thickness.
+    pub edge_volume: Vec<f64>,
+    /// Wet edges, ascending (the hot loops run over this list).
+    pub wet_edges: Vec<u32>,
+    /// Cell is part of the wet network.
+    pub cell_wet: Vec<bool>,
+    /// Volume of each cell, m²: half the volume of its wet edges (paper §3.3), plus the hole's
+    /// area for a hole cell; a boundary cell without any wet edge gets half the volume of its
+    /// incident edges at δ₀ so that an injection always has somewhere to go.
+    pub volume: Vec<f64>,
+}
+
+/// Where each edge's aperture comes from.
+pub struct ApertureInput<'a> {
+    pub aperture_start: &'a [f64],
+    pub aperture_end: &'a [f64],
+    pub edge_length: &'a [f64],
+    pub broken: &'a [bool],
+}
+
+impl NetworkState {
+    /// Checks the arrays and rebuilds the state. `bc_cells` are the roots of the wet network,
+    /// `hole_area` the reservoir area of each hole cell (0 for other cells).
+    pub fn update(
+        &mut self,
+        input: &ApertureInput,
+        kinds: &[EdgeKind],
+        topo: &Topology,
+        params: &Params,
+        bc_cells: &[u32],
+        hole_area: &[f64],
+    ) -> Result<()> {
+        let n = kinds.len();
+        check_arrays(input, n)?;
+        self.active.clear();
+        self.active
+            .extend(kinds.iter().zip(input.broken).map(|(k, &b)| match k {
+                EdgeKind::Well { .. } => true,
+                EdgeKind::Joint { preset, .. } => *preset || b,
+            }));
+        self.k.clear();
+        self.head.clear();
+        self.edge_volume.clear();
+        for e in 0..n {
+            let (a, b) = (input.aperture_start[e], input.aperture_end[e]);
+            let l = input.edge_length[e];
+            self.k.push(params.conductance(a, b, l));
+            let [ca, cb] = topo.edge_cells[e];
+            self.head
+                .push(params.gravity_head(topo.cell_y[ca as usize], topo.cell_y[cb as usize]));
+            let d0 = params.initial_aperture;
+            self.edge_volume.push(0.5 * (a.max(d0) + b.max(d0)) * l);
+        }
+        self.flood(topo, bc_cells);
+        self.volume.clear();
+        self.volume.resize(topo.n_cells, 0.0);
+        for &e in &self.wet_edges {
+            let [a, b] = topo.edge_cells[e as usize];
+            let half = 0.5 * self.edge_volume[e as usize];
+            self.volume[a as usize] += half;
+            self.volume[b as usize] += half;
+        }
+        for (c, area) in hole_area.iter().enumerate() {
+            self.volume[c] += area;
+        }
+        for &c in bc_cells {
+            let c = c as usize;
+            if self.volume[c] <= 0.0 {
+                let v: f64 = topo
+                    .edges_of(c)
+                    .iter()
+                    .map(|&e| 0.5 * params.initial_aperture * input.edge_length[e as usize])
+                    .sum();
+                self.volume[c] = v;
+            }
+        }
+        Ok(())
+    }
+
+    /// Marks the wet network: breadth-first from the boundary cells over active edges.
+    fn flood(&mut self, topo: &Topology, roots: &[u32]) {
+        let n_edges = self.active.len();
+        self.wet.clear();
+        self.wet.resize(n_edges, false);
+        self.cell_wet.clear();
+        self.cell_wet.resize(topo.n_cells, false);
+        let mut queue: Vec<u32> = vec![];
+        for &c in roots {
+            if !self.cell_wet[c as usize] {
+                self.cell_wet[c as usize] = true;
+                queue.push(c);
+            }
+        }
+        let mut head = 0;
+        while head < queue.len() {
+            let c = queue[head];
+            head += 1;
+            for &e in topo.edges_of(c as usize) {
+                if !self.active[e as usize] || self.wet[e as usize] {
+                    continue;
+                }
+                self.wet[e as usize] = true;
+                let o = topo.other(e as usize, c);
+                if !self.cell_wet[o as usize] {
+                    self.cell_wet[o as usize] = true;
+                    queue.push(o);
+                }
+            }
+        }
+        self.wet_edges.clear();
+        self.wet_edges
+            .extend((0..n_edges as u32).filter(|&e| self.wet[e as usize]));
+    }
+}
+
+fn check_arrays(input: &ApertureInput, n: usize) -> Result<()> {
+    let sizes = [
+        ("aperture_start", input.aperture_start.len()),
+        ("aperture_end", input.aperture_end.len()),
+        ("edge_length", input.edge_length.len()),
+        ("broken", input.broken.len()),
+    ];
+    for (name, len) in sizes {
+        if len != n {
+            return Err(Error::Other(format!(
+                "{name}: has {len} values, the network has {n} edges"
+            )));
+        }
+    }
+    for (name, arr) in [
+        ("aperture_start", input.aperture_start),
+        ("aperture_end", input.aperture_end),
+    ] {
+        if let Some(e) = arr.iter().position(|v| !v.is_finite()) {
+            return Err(Error::Other(format!(
+                "{name}[{e}] = {}: an aperture must be a finite number of metres (0 or negative are raised to fluid.initial_aperture)",
+                arr[e]
+            )));
+        }
+    }
+    if let Some(e) = input
+        .edge_length
+        .iter()
+        .position(|v| !(v.is_finite() && *v > 0.0))
+    {
+        return Err(Error::Other(format!(
+            "edge_length[{e}] = {}: an edge length must be a positive number of metres",
+            input.edge_length[e]
+        )));
+    }
+    Ok(())
+}

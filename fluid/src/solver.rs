@@ -1,0 +1,463 @@
+//! [`FluidSolver`]: the fluid participant of the coupling (DESIGN §6–7).
+//!
+//! Per sync window the coupler calls [`FluidSolver::set_apertures`] with the solid's arrays and
+//! then [`FluidSolver::advance`]; it reads [`FluidSolver::pressure`] (one value per hydraulic
+//! node, Pa, gauge, ≥ 0) back. Inside a window the apertures are constant; the volume change
+//! between windows enters once, at the start of the window, through the −ΔV/V_m terms of paper
+//! eqs. 13–14.
+//!
+//! State: one fill value `m` per cell (see [`crate::physics::split_fill`]): m = s for an
+//! unsaturated cell, m = 1 + p/K_w for a saturated one. Cells that join the wet network start at
+//! `fluid.initial_saturation` with p = 0.
+
+use crate::bc::Bcs;
+use crate::implicit::ImplicitCache;
+use crate::network_state::{ApertureInput, NetworkState};
+use crate::physics::{saturation_factor, split_fill, Params};
+use crate::topology::Topology;
+use fdem_scene::network::EdgeKind;
+use fdem_scene::scene::{FluidScheme, Scene};
+use fdem_scene::{Error, Model, Network, Result};
+
+/// Numerical settings (from the scene's `[fluid]`, adjustable before a run).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Options {
+    pub scheme: FluidScheme,
+    /// Explicit: fraction of the critical step of eq. 15 used for sub-steps. The scene limits it
+    /// to (0, 1]; values above 1 are accepted here only to exercise divergence detection.
+    pub safety: f64,
+    /// Fluid step, s. Explicit: an upper bound on the sub-step (0 = safety × critical).
+    /// Implicit: the step (0 = one step per sync window); windows are cut into equal steps.
+    pub dt: f64,
+    /// Explicit: most sub-steps allowed in one window before the run stops with advice to
+    /// switch to the implicit scheme.
+    pub max_substeps: u64,
+    /// Implicit: relative residual of the pressure solve.
+    pub solver_tolerance: f64,
+    /// Implicit: most active-set passes (re-solves) per step while cells change between
+    /// saturated and unsaturated.
+    pub max_active_set_passes: usize,
+}
+
+impl Options {
+    pub fn from_scene(scene: &Scene) -> Options {
+        let f = scene.fluid.as_ref();
+        Options {
+            scheme: f.map(|f| f.scheme).unwrap_or_default(),
+            safety: f.map(|f| f.safety).unwrap_or(0.5),
+            dt: f.map(|f| f.dt).unwrap_or(0.0),
+            max_substeps: 5_000_000,
+            solver_tolerance: 1e-12,
+            max_active_set_passes: 8,
+        }
+    }
+}
+
+/// A restorable snapshot of the solver's evolving state (for implicit coupling and FMU state).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FluidState {
+    pub time: f64,
+    /// Fill per cell.
+    pub m: Vec<f64>,
+    /// Cell volume the fill refers to, m² (0 = not wet).
+    pub v_ref: Vec<f64>,
+    pub injected: f64,
+}
+
+/// Counters of the last [`FluidSolver::advance`] call.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct WindowStats {
+    /// Explicit sub-steps or implicit steps taken.
+    pub steps: u64,
+    /// Sparse solves (implicit; active-set passes included).
+    pub solves: u64,
+    /// PCG iterations summed over the solves.
+    pub iterations: u64,
+    /// Explicit critical step of eq. 15 at the window's geometry, s (∞ without flow).
+    pub critical_dt: f64,
+    /// Step used, s.
+    pub dt: f64,
+}
+
+/// The fracture-network flow solver.
+pub struct FluidSolver {
+    pub(crate) params: Params,
+    pub(crate) options: Options,
+    pub(crate) network: Network,
+    pub(crate) topo: Topology,
+    pub(crate) bcs: Bcs,
+    pub(crate) geom: NetworkState,
+    pub(crate) state: FluidState,
+    /// Reservoir area of each hole cell, m².
+    hole_area: Vec<f64>,
+    bc_cells: Vec<u32>,
+    /// Wet cells, ascending.
+    pub(crate) wet_cells: Vec<u32>,
+    geometry_changed: bool,
+    // Per-cell work arrays (no allocation inside windows).
+    pub(crate) p: Vec<f64>,
+    pub(crate) fs: Vec<f64>,
+    pub(crate) q: Vec<f64>,
+    pub(crate) fixed: Vec<f64>,
+    pub(crate) source: Vec<f64>,
+    pub(crate) implicit: ImplicitCache,
+    node_p: Vec<f64>,
+    node_s: Vec<f64>,
+    last: WindowStats,
+}
+
+impl FluidSolver {
+    /// A solver for a model's network and `[fluid]` / `[[injection]]` sections. Apertures start
+    /// at the floor δ₀ everywhere, with nothing broken (fluid-only runs set them with
+    /// [`FluidSolver::set_apertures`], e.g. from [`crate::rigid::rigid_apertures`]).
+    pub fn new(model: &Model) -> Result<FluidSolver> {
+        FluidSolver::with_network(&model.scene.scene, model.network.clone())
+    }
+
+    /// A solver on a given network (tests and benchmarks build networks by hand).
+    pub fn with_network(scene: &Scene, network: Network) -> Result<FluidSolver> {
+        let fluid = scene
+            .fluid
+            .as_ref()
+            .ok_or_else(|| Error::Other("fluid: the scene has no [fluid] section".into()))?;
+        let params = Params::from_scene(fluid);
+        let topo = Topology::build(&network);
+        let bcs = Bcs::resolve(&scene.injection, &network, &topo)?;
+        let mut hole_area = vec![0.0; topo.n_cells];
+        for (c, h) in topo.cell_hole.iter().enumerate() {
+            if let Some(hole) = h.and_then(|h| scene.domain.holes.get(h as usize)) {
+                hole_area[c] = std::f64::consts::PI * hole.radius * hole.radius;
+            }
+        }
+        let mut bc_cells: Vec<u32> = bcs.cells().collect();
+        bc_cells.sort_unstable();
+        bc_cells.dedup();
+        let n = topo.n_cells;
+        let mut s = FluidSolver {
+            params,
+            options: Options::from_scene(scene),
+            topo,
+            bcs,
+            geom: NetworkState::default(),
+            state: FluidState {
+                time: 0.0,
+                m: vec![params.initial_saturation; n],
+                v_ref: vec![0.0; n],
+                injected: 0.0,
+            },
+            hole_area,
+            bc_cells,
+            wet_cells: vec![],
+            geometry_changed: true,
+            p: vec![0.0; n],
+            fs: vec![0.0; n],
+            q: vec![0.0; n],
+            fixed: vec![f64::NAN; n],
+            source: vec![0.0; n],
+            implicit: ImplicitCache::default(),
+            node_p: vec![0.0; network.n_nodes()],
+            node_s: vec![0.0; network.n_nodes()],
+            network,
+            last: WindowStats::default(),
+        };
+        let ne = s.network.n_edges();
+        let length = s.network.edge_length.clone();
+        s.set_apertures(&vec![0.0; ne], &vec![0.0; ne], &length, &vec![false; ne])?;
+        s.apply_volume_change();
+        s.refresh_outputs();
+        Ok(s)
+    }
+
+    pub fn options(&self) -> &Options {
+        &self.options
+    }
+    pub fn options_mut(&mut self) -> &mut Options {
+        &mut self.options
+    }
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+    pub fn network(&self) -> &Network {
+        &self.network
+    }
+
+    /// Hands over the solid's geometry for the next window (coupling interface, DESIGN §7):
+    /// per hydraulic edge the apertures at its two ends (m; ≤ 0 is raised to δ₀), its current
+    /// length (m, > 0) and whether it is broken. An error names the array and the edge at fault;
+    /// the solver state is unchanged then.
+    pub fn set_apertures(
+        &mut self,
+        aperture_start: &[f64],
+        aperture_end: &[f64],
+        edge_length: &[f64],
+        broken: &[bool],
+    ) -> Result<()> {
+        let input = ApertureInput {
+            aperture_start,
+            aperture_end,
+            edge_length,
+            broken,
+        };
+        let mut geom = std::mem::take(&mut self.geom);
+        let r = geom.update(
+            &input,
+            &self.network.edge_kind,
+            &self.topo,
+            &self.params,
+            &self.bc_cells,
+            &self.hole_area,
+        );
+        self.geom = geom;
+        r?;
+        self.wet_cells.clear();
+        self.wet_cells
+            .extend((0..self.topo.n_cells as u32).filter(|&c| self.geom.cell_wet[c as usize]));
+        self.geometry_changed = true;
+        Ok(())
+    }
+
+    /// The fill update for the geometry change since the last window (paper eqs. 13–14, the
+    /// −ΔV/V_m term), and initial fill for cells that just became wet.
+    fn apply_volume_change(&mut self) {
+        if !self.geometry_changed {
+            return;
+        }
+        self.geometry_changed = false;
+        for c in 0..self.topo.n_cells {
+            let v = self.geom.volume[c];
+            let v0 = self.state.v_ref[c];
+            if !self.geom.cell_wet[c] {
+                self.state.v_ref[c] = 0.0;
+                continue;
+            }
+            if v0 > 0.0 {
+                self.state.m[c] -= (v - v0) / (0.5 * (v + v0));
+                self.state.m[c] = self.state.m[c].max(0.0);
+            } else {
+                self.state.m[c] = self.params.initial_saturation;
+            }
+            self.state.v_ref[c] = v;
+        }
+        self.update_cell_fields();
+    }
+
+    /// p and f(s) of every wet cell from its fill.
+    pub(crate) fn update_cell_fields(&mut self) {
+        let k = self.params.bulk_modulus;
+        for &c in &self.wet_cells {
+            let (s, p) = split_fill(self.state.m[c as usize], k);
+            self.p[c as usize] = p;
+            self.fs[c as usize] = saturation_factor(s);
+        }
+    }
+
+    /// Explicit critical step of paper eq. 15, Δt_f = min_i V_i / (K_w Σ_j k_ij), over the wet
+    /// cells without a prescribed pressure, s (∞ when nothing flows).
+    pub fn critical_step(&self) -> f64 {
+        let mut dt = f64::INFINITY;
+        for &c in &self.wet_cells {
+            let mut sum_k = 0.0;
+            for &e in self.topo.edges_of(c as usize) {
+                if self.geom.wet[e as usize] {
+                    sum_k += self.geom.k[e as usize];
+                }
+            }
+            if sum_k > 0.0
+                && !self
+                    .bcs
+                    .list
+                    .iter()
+                    .any(|b| b.cell == c && matches!(b.kind, crate::bc::BcKind::Pressure(_)))
+            {
+                dt = dt.min(self.geom.volume[c as usize] / (self.params.bulk_modulus * sum_k));
+            }
+        }
+        dt
+    }
+
+    /// Advances the flow over the sync window [t0, t1], s. The window is cut at boundary-condition
+    /// start times inside it; each piece runs the scene's scheme.
+    pub fn advance(&mut self, t0: f64, t1: f64) -> Result<WindowStats> {
+        if !(t0.is_finite() && t1.is_finite() && t1 >= t0) {
+            return Err(Error::Other(format!(
+                "fluid window [{t0}, {t1}] s: need finite t0 ≤ t1"
+            )));
+        }
+        self.apply_volume_change();
+        let mut stats = WindowStats {
+            critical_dt: self.critical_step(),
+            ..Default::default()
+        };
+        let mut cuts: Vec<f64> = self
+            .bcs
+            .list
+            .iter()
+            .map(|b| b.start)
+            .filter(|&s| s > t0 && s < t1)
+            .collect();
+        cuts.sort_by(f64::total_cmp);
+        cuts.dedup();
+        cuts.push(t1);
+        let mut a = t0;
+        for b in cuts {
+            if b > a {
+                self.bcs.apply(a, &mut self.fixed, &mut self.source);
+                let s = match self.options.scheme {
+                    FluidScheme::Explicit => self.explicit_window(a, b, stats.critical_dt)?,
+                    FluidScheme::Implicit => self.implicit_window(a, b)?,
+                };
+                stats.steps += s.steps;
+                stats.solves += s.solves;
+                stats.iterations += s.iterations;
+                stats.dt = s.dt;
+            }
+            a = b;
+        }
+        self.state.time = t1;
+        self.refresh_outputs();
+        self.last = stats;
+        Ok(stats)
+    }
+
+    /// Checks the fill of a cell after a step; a NaN or a pressure above K_w (the fluid
+    /// compressed by more than 100 %) means the step is unstable.
+    #[inline]
+    pub(crate) fn check_fill(&self, c: u32, m: f64, t: f64) -> Result<()> {
+        if m.is_finite() && m <= 2.0 {
+            return Ok(());
+        }
+        let p = self.params.bulk_modulus * (m - 1.0);
+        let xy = self.network.node_xy[self
+            .topo
+            .cell_of_node
+            .iter()
+            .position(|&x| x == c)
+            .unwrap_or(0)];
+        let cure = match self.options.scheme {
+            FluidScheme::Explicit => "use fluid.scheme = \"implicit\" or a smaller fluid.safety / fluid.dt",
+            FluidScheme::Implicit => "use a smaller fluid.dt, or check that every injection reaches an open fracture or well",
+        };
+        Err(Error::Other(format!(
+            "fluid diverged at t = {t:.6e} s: pressure {p:.3e} Pa at node near ({:.4}, {:.4}) m exceeds the bulk modulus K_w = {:.3e} Pa; {cure}",
+            xy[0], xy[1], self.params.bulk_modulus
+        )))
+    }
+
+    /// Adds the boundary supply of prescribed-pressure cells to the injected volume and pins
+    /// their fill: the volume the condition delivers is V (m_new − m) − Δt Q.
+    pub(crate) fn pin_fixed_cells(&mut self, dt: f64) {
+        let k = self.params.bulk_modulus;
+        let mut supply = 0.0;
+        for &c in &self.wet_cells {
+            let c = c as usize;
+            let pf = self.fixed[c];
+            if pf.is_nan() {
+                supply += dt * self.source[c];
+                continue;
+            }
+            let m_new = 1.0 + pf / k;
+            supply += self.geom.volume[c] * (m_new - self.state.m[c]) - dt * self.q[c];
+            self.state.m[c] = m_new;
+        }
+        self.state.injected += supply;
+    }
+
+    fn refresh_outputs(&mut self) {
+        let k = self.params.bulk_modulus;
+        for (i, &c) in self.topo.cell_of_node.iter().enumerate() {
+            let (s, p) = if self.geom.cell_wet[c as usize] {
+                split_fill(self.state.m[c as usize], k)
+            } else {
+                (0.0, 0.0)
+            };
+            self.node_p[i] = p;
+            self.node_s[i] = s;
+        }
+    }
+
+    /// Pressure at each hydraulic node, Pa (gauge, ≥ 0; 0 off the wet network).
+    pub fn pressure(&self) -> &[f64] {
+        &self.node_p
+    }
+    /// Saturation at each hydraulic node, in [0, 1] (0 off the wet network).
+    pub fn saturation(&self) -> &[f64] {
+        &self.node_s
+    }
+    /// Edge e carries flow in this window.
+    pub fn edge_wet(&self) -> &[bool] {
+        &self.geom.wet
+    }
+    /// Simulated time reached, s.
+    pub fn time(&self) -> f64 {
+        self.state.time
+    }
+    /// Counters of the last window.
+    pub fn last_stats(&self) -> WindowStats {
+        self.last
+    }
+
+    /// Fluid volume stored in the wet network, Σ V m, m² per unit thickness, measured at zero
+    /// pressure (a saturated cell at pressure p holds V (1 + p/K_w)).
+    pub fn stored_volume(&self) -> f64 {
+        self.wet_cells
+            .iter()
+            .map(|&c| self.geom.volume[c as usize] * self.state.m[c as usize])
+            .sum()
+    }
+    /// Volume delivered by all boundary conditions since the start, m² per unit thickness.
+    pub fn injected_volume(&self) -> f64 {
+        self.state.injected
+    }
+
+    /// Sets the pressure of every wet node (an initial condition), Pa; saturated where p ≥ 0.
+    /// Nodes of one hole cell take the value of the hole's first node.
+    pub fn set_pressure(&mut self, pressure: &[f64]) -> Result<()> {
+        if pressure.len() != self.network.n_nodes() {
+            return Err(Error::Other(format!(
+                "pressure: has {} values, the network has {} nodes",
+                pressure.len(),
+                self.network.n_nodes()
+            )));
+        }
+        if let Some(i) = pressure.iter().position(|p| !(p.is_finite() && *p >= 0.0)) {
+            return Err(Error::Other(format!(
+                "pressure[{i}] = {}: must be finite and ≥ 0 Pa",
+                pressure[i]
+            )));
+        }
+        self.apply_volume_change();
+        let mut done = vec![false; self.topo.n_cells];
+        for (i, &c) in self.topo.cell_of_node.iter().enumerate() {
+            if !done[c as usize] {
+                done[c as usize] = true;
+                self.state.m[c as usize] = 1.0 + pressure[i] / self.params.bulk_modulus;
+            }
+        }
+        self.update_cell_fields();
+        self.refresh_outputs();
+        Ok(())
+    }
+
+    /// A snapshot of the evolving state.
+    pub fn checkpoint(&self) -> FluidState {
+        self.state.clone()
+    }
+    /// Returns to a snapshot taken by [`FluidSolver::checkpoint`] on this solver.
+    pub fn restore(&mut self, s: &FluidState) -> Result<()> {
+        if s.m.len() != self.topo.n_cells {
+            return Err(Error::Other(
+                "fluid state: snapshot of a different network".into(),
+            ));
+        }
+        self.state = s.clone();
+        self.geometry_changed = true;
+        self.apply_volume_change();
+        self.refresh_outputs();
+        Ok(())
+    }
+
+    /// Is edge e a well?
+    pub fn is_well(&self, e: usize) -> bool {
+        matches!(self.network.edge_kind[e], EdgeKind::Well { .. })
+    }
+}

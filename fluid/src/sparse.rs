@@ -1,0 +1,380 @@
+//! A small sparse symmetric positive-definite solver for the implicit scheme: preconditioned
+//! conjugate gradients with an incomplete Cholesky IC(0) preconditioner in a leaf-first order.
+//!
+//! The unknowns are ordered by reversed breadth-first search over the matrix graph (deepest
+//! first). On a tree-shaped network (a fracture, a star of fractures, a branching network)
+//! eliminating in that order creates no fill, so IC(0) *is* the exact Cholesky factor and PCG
+//! converges in one iteration: a sparse direct solve in O(n). Loops add a little fill that IC(0)
+//! drops; PCG then needs a few more iterations. If IC(0) breaks down (a non-positive pivot, not
+//! expected for the M-matrices of the flow) the preconditioner falls back to Jacobi.
+//!
+//! Everything is sequential with a fixed summation order, so results are bit-reproducible.
+
+/// Matrix, factor and work arrays for a fixed sparsity pattern.
+#[derive(Debug, Clone, Default)]
+pub struct SparseSpd {
+    n: usize,
+    /// Old (caller) index of each new index.
+    perm: Vec<u32>,
+    /// New index of each old index.
+    iperm: Vec<u32>,
+    /// Strict lower triangle in the new numbering, CSR with ascending columns.
+    row_off: Vec<u32>,
+    col: Vec<u32>,
+    diag: Vec<f64>,
+    off: Vec<f64>,
+    l_diag: Vec<f64>,
+    l_off: Vec<f64>,
+    jacobi: bool,
+    r: Vec<f64>,
+    z: Vec<f64>,
+    p: Vec<f64>,
+    q: Vec<f64>,
+    x: Vec<f64>,
+}
+
+impl SparseSpd {
+    /// A pattern over `n` unknowns with an off-diagonal entry for each pair (parallel pairs share
+    /// one entry). Returns the solver and, for each pair, the index of its entry for
+    /// [`SparseSpd::add_off`].
+    pub fn new(n: usize, pairs: &[[u32; 2]]) -> (SparseSpd, Vec<u32>) {
+        // Adjacency (CSR) for the ordering.
+        let mut deg = vec![0u32; n + 1];
+        for &[a, b] in pairs {
+            deg[a as usize + 1] += 1;
+            deg[b as usize + 1] += 1;
+        }
+        for i in 0..n {
+            deg[i + 1] += deg[i];
+        }
+        let mut fill = deg.clone();
+        let mut adj = vec![0u32; deg[n] as usize];
+        for &[a, b] in pairs {
+            adj[fill[a as usize] as usize] = b;
+            fill[a as usize] += 1;
+            adj[fill[b as usize] as usize] = a;
+            fill[b as usize] += 1;
+        }
+        // Breadth-first order, component by component from the lowest index; then reversed.
+        let mut seen = vec![false; n];
+        let mut bfs: Vec<u32> = Vec::with_capacity(n);
+        for root in 0..n {
+            if seen[root] {
+                continue;
+            }
+            seen[root] = true;
+            let start = bfs.len();
+            bfs.push(root as u32);
+            let mut head = start;
+            while head < bfs.len() {
+                let v = bfs[head] as usize;
+                head += 1;
+                for &w in &adj[deg[v] as usize..deg[v + 1] as usize] {
+                    if !seen[w as usize] {
+                        seen[w as usize] = true;
+                        bfs.push(w);
+                    }
+                }
+            }
+        }
+        bfs.reverse();
+        let perm = bfs;
+        let mut iperm = vec![0u32; n];
+        for (new, &old) in perm.iter().enumerate() {
+            iperm[old as usize] = new as u32;
+        }
+        // Lower-triangle entries (row > col in the new numbering), deduplicated.
+        let mut entries: Vec<(u32, u32, usize)> = pairs
+            .iter()
+            .enumerate()
+            .map(|(k, &[a, b])| {
+                let (i, j) = (iperm[a as usize], iperm[b as usize]);
+                (i.max(j), i.min(j), k)
+            })
+            .collect();
+        entries.sort_unstable();
+        let mut row_off = vec![0u32; n + 1];
+        let mut col = vec![];
+        let mut entry_of_pair = vec![0u32; pairs.len()];
+        let mut last: Option<(u32, u32)> = None;
+        for &(i, j, k) in &entries {
+            if last != Some((i, j)) {
+                col.push(j);
+                row_off[i as usize + 1] += 1;
+                last = Some((i, j));
+            }
+            entry_of_pair[k] = (col.len() - 1) as u32;
+        }
+        for i in 0..n {
+            row_off[i + 1] += row_off[i];
+        }
+        let nnz = col.len();
+        let s = SparseSpd {
+            n,
+            perm,
+            iperm,
+            row_off,
+            col,
+            diag: vec![0.0; n],
+            off: vec![0.0; nnz],
+            l_diag: vec![0.0; n],
+            l_off: vec![0.0; nnz],
+            jacobi: false,
+            r: vec![0.0; n],
+            z: vec![0.0; n],
+            p: vec![0.0; n],
+            q: vec![0.0; n],
+            x: vec![0.0; n],
+        };
+        (s, entry_of_pair)
+    }
+
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// Sets every matrix value to zero (the pattern stays).
+    pub fn clear(&mut self) {
+        self.diag.fill(0.0);
+        self.off.fill(0.0);
+    }
+
+    /// Adds `v` to the diagonal of unknown `i` (caller numbering).
+    #[inline]
+    pub fn add_diag(&mut self, i: u32, v: f64) {
+        self.diag[self.iperm[i as usize] as usize] += v;
+    }
+
+    /// Adds `v` to the symmetric off-diagonal entry `entry` (from [`SparseSpd::new`]).
+    #[inline]
+    pub fn add_off(&mut self, entry: u32, v: f64) {
+        self.off[entry as usize] += v;
+    }
+
+    /// Computes the IC(0) factor; falls back to Jacobi on breakdown.
+    pub fn factor(&mut self) {
+        self.jacobi = false;
+        for i in 0..self.n {
+            let (ri0, ri1) = (self.row_off[i] as usize, self.row_off[i + 1] as usize);
+            let mut sum_sq = 0.0;
+            for k in ri0..ri1 {
+                let j = self.col[k] as usize;
+                // Dot of rows i and j over columns < j (both sorted ascending).
+                let (mut a, mut b) = (ri0, self.row_off[j] as usize);
+                let bend = self.row_off[j + 1] as usize;
+                let mut dot = 0.0;
+                while a < k && b < bend {
+                    let (ca, cb) = (self.col[a], self.col[b]);
+                    if ca == cb {
+                        dot += self.l_off[a] * self.l_off[b];
+                        a += 1;
+                        b += 1;
+                    } else if ca < cb {
+                        a += 1;
+                    } else {
+                        b += 1;
+                    }
+                }
+                let l = (self.off[k] - dot) / self.l_diag[j];
+                self.l_off[k] = l;
+                sum_sq += l * l;
+            }
+            let pivot = self.diag[i] - sum_sq;
+            if !(pivot > 0.0 && pivot.is_finite()) {
+                self.jacobi = true;
+                return;
+            }
+            self.l_diag[i] = pivot.sqrt();
+        }
+    }
+
+    /// y = A x (new numbering).
+    fn matvec(&self, x: &[f64], y: &mut [f64]) {
+        for i in 0..self.n {
+            y[i] = self.diag[i] * x[i];
+        }
+        for i in 0..self.n {
+            for k in self.row_off[i] as usize..self.row_off[i + 1] as usize {
+                let j = self.col[k] as usize;
+                y[i] += self.off[k] * x[j];
+                y[j] += self.off[k] * x[i];
+            }
+        }
+    }
+
+    /// z = M⁻¹ r.
+    fn precondition(
+        l_diag: &[f64],
+        l_off: &[f64],
+        diag: &[f64],
+        row_off: &[u32],
+        col: &[u32],
+        jacobi: bool,
+        r: &[f64],
+        z: &mut [f64],
+    ) {
+        let n = r.len();
+        if jacobi {
+            for i in 0..n {
+                z[i] = r[i] / diag[i];
+            }
+            return;
+        }
+        for i in 0..n {
+            let mut s = r[i];
+            for k in row_off[i] as usize..row_off[i + 1] as usize {
+                s -= l_off[k] * z[col[k] as usize];
+            }
+            z[i] = s / l_diag[i];
+        }
+        for i in (0..n).rev() {
+            z[i] /= l_diag[i];
+            let zi = z[i];
+            for k in row_off[i] as usize..row_off[i + 1] as usize {
+                z[col[k] as usize] -= l_off[k] * zi;
+            }
+        }
+    }
+
+    /// Solves A x = b (caller numbering) by PCG from the initial guess in `x`, to a relative
+    /// residual `tol` (‖r‖ ≤ tol ‖b‖). Returns the iteration count, or an error message.
+    pub fn solve(
+        &mut self,
+        b: &[f64],
+        x: &mut [f64],
+        tol: f64,
+        max_iter: usize,
+    ) -> Result<usize, String> {
+        let n = self.n;
+        if n == 0 {
+            return Ok(0);
+        }
+        for i in 0..n {
+            let old = self.perm[i] as usize;
+            self.x[i] = x[old];
+            self.q[i] = 0.0;
+        }
+        let mut ax = std::mem::take(&mut self.q);
+        self.matvec(&self.x, &mut ax);
+        self.q = ax;
+        let mut bnorm = 0.0;
+        for i in 0..n {
+            let bi = b[self.perm[i] as usize];
+            self.r[i] = bi - self.q[i];
+            bnorm += bi * bi;
+        }
+        let bnorm = bnorm.sqrt();
+        let target = tol * bnorm.max(f64::MIN_POSITIVE);
+        let mut iters = 0;
+        let mut rnorm = self.r.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if rnorm > target {
+            Self::precondition(
+                &self.l_diag,
+                &self.l_off,
+                &self.diag,
+                &self.row_off,
+                &self.col,
+                self.jacobi,
+                &self.r,
+                &mut self.z,
+            );
+            self.p.copy_from_slice(&self.z);
+            let mut rz: f64 = self.r.iter().zip(&self.z).map(|(a, b)| a * b).sum();
+            while rnorm > target {
+                if iters >= max_iter {
+                    return Err(format!(
+                        "the implicit pressure solve did not converge in {max_iter} iterations (residual {:.3e} of {:.3e})",
+                        rnorm, bnorm
+                    ));
+                }
+                iters += 1;
+                let mut q = std::mem::take(&mut self.q);
+                self.matvec(&self.p, &mut q);
+                self.q = q;
+                let pq: f64 = self.p.iter().zip(&self.q).map(|(a, b)| a * b).sum();
+                if !(pq > 0.0 && pq.is_finite()) {
+                    return Err(format!(
+                        "the implicit pressure matrix is not positive definite (pᵀAp = {pq:e})"
+                    ));
+                }
+                let alpha = rz / pq;
+                for i in 0..n {
+                    self.x[i] += alpha * self.p[i];
+                    self.r[i] -= alpha * self.q[i];
+                }
+                rnorm = self.r.iter().map(|v| v * v).sum::<f64>().sqrt();
+                if rnorm <= target {
+                    break;
+                }
+                Self::precondition(
+                    &self.l_diag,
+                    &self.l_off,
+                    &self.diag,
+                    &self.row_off,
+                    &self.col,
+                    self.jacobi,
+                    &self.r,
+                    &mut self.z,
+                );
+                let rz_new: f64 = self.r.iter().zip(&self.z).map(|(a, b)| a * b).sum();
+                let beta = rz_new / rz;
+                rz = rz_new;
+                for i in 0..n {
+                    self.p[i] = self.z[i] + beta * self.p[i];
+                }
+            }
+        }
+        for i in 0..n {
+            x[self.perm[i] as usize] = self.x[i];
+        }
+        Ok(iters)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A path with a mass term: the factor is exact, so PCG needs one iteration; and a loop
+    /// (a cycle of 6) that IC(0) only approximates still solves to the tolerance.
+    #[test]
+    fn path_is_direct_and_loop_converges() {
+        for (n, cyclic) in [(50usize, false), (6, true)] {
+            let mut pairs: Vec<[u32; 2]> = (0..n as u32 - 1).map(|i| [i, i + 1]).collect();
+            if cyclic {
+                pairs.push([n as u32 - 1, 0]);
+            }
+            let (mut s, entry) = SparseSpd::new(n, &pairs);
+            for i in 0..n as u32 {
+                s.add_diag(i, 0.1);
+            }
+            for (k, &[a, b]) in pairs.iter().enumerate() {
+                s.add_diag(a, 1.0);
+                s.add_diag(b, 1.0);
+                s.add_off(entry[k], -1.0);
+            }
+            s.factor();
+            let x_true: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+            // b = A x_true, assembled independently.
+            let mut b: Vec<f64> = x_true.iter().map(|x| 0.1 * x).collect();
+            for &[a, c] in &pairs {
+                let (a, c) = (a as usize, c as usize);
+                b[a] += x_true[a] - x_true[c];
+                b[c] += x_true[c] - x_true[a];
+            }
+            let mut x = vec![0.0; n];
+            let it = s.solve(&b, &mut x, 1e-13, 100).unwrap();
+            if !cyclic {
+                assert_eq!(it, 1, "a path must be solved exactly by IC(0)");
+            }
+            for i in 0..n {
+                assert!(
+                    (x[i] - x_true[i]).abs() < 1e-10,
+                    "x[{i}] = {} vs {}",
+                    x[i],
+                    x_true[i]
+                );
+            }
+        }
+    }
+}
