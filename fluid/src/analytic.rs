@@ -38,7 +38,7 @@ mod tests {
     /// agrees with the series near the pressurised end while the far end is still undisturbed.
     #[test]
     fn matches_semi_infinite_erfc_at_early_time() {
-        let (d, l, t) = (150.0, 1.0, 1e-4);
+        let (d, l, t): (f64, f64, f64) = (150.0, 1.0, 1e-4);
         for x in [0.0, 0.05, 0.1, 0.2] {
             let erfc = erfc(x / (2.0 * (d * t).sqrt()));
             let s = pressure_ratio(x, t, l, d);

@@ -8,7 +8,8 @@
 //!
 //! State: one fill value `m` per cell (see [`crate::physics::split_fill`]): m = s for an
 //! unsaturated cell, m = 1 + p/K_w for a saturated one. Cells that join the wet network start at
-//! `fluid.initial_saturation` with p = 0.
+//! `fluid.initial_saturation` with p = 0. The initial condition (initial saturation, or
+//! [`FluidSolver::set_pressure`]) refers to the geometry in force when the first window starts.
 
 use crate::bc::Bcs;
 use crate::implicit::ImplicitCache;
@@ -62,6 +63,9 @@ pub struct FluidState {
     /// Cell volume the fill refers to, m² (0 = not wet).
     pub v_ref: Vec<f64>,
     pub injected: f64,
+    /// An advance has run. Until then the fill is the initial condition and refers to whatever
+    /// geometry is set when the first window starts (no −ΔV/V_m dilution before it).
+    pub started: bool,
 }
 
 /// Counters of the last [`FluidSolver::advance`] call.
@@ -144,6 +148,7 @@ impl FluidSolver {
                 m: vec![params.initial_saturation; n],
                 v_ref: vec![0.0; n],
                 injected: 0.0,
+                started: false,
             },
             hole_area,
             bc_cells,
@@ -230,9 +235,11 @@ impl FluidSolver {
                 self.state.v_ref[c] = 0.0;
                 continue;
             }
-            if v0 > 0.0 {
+            if v0 > 0.0 && self.state.started {
                 self.state.m[c] -= (v - v0) / (0.5 * (v + v0));
                 self.state.m[c] = self.state.m[c].max(0.0);
+            } else if v0 > 0.0 {
+                // Before the first window: the initial fill refers to the current geometry.
             } else {
                 self.state.m[c] = self.params.initial_saturation;
             }
@@ -284,6 +291,7 @@ impl FluidSolver {
             )));
         }
         self.apply_volume_change();
+        self.state.started = true;
         let mut stats = WindowStats {
             critical_dt: self.critical_step(),
             ..Default::default()

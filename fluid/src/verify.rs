@@ -27,6 +27,9 @@ pub const IMPLICIT_DT_FACTOR: f64 = 10.0;
 /// Implicit step of the stability row, as a multiple of the explicit critical step.
 pub const STIFF_DT_FACTOR: f64 = 100.0;
 
+/// Runs per setting; the smallest wall time is reported.
+pub const REPEATS: usize = 3;
+
 /// One scheme/size/step setting of the flow1d problem.
 #[derive(Debug, Clone, Copy)]
 pub struct Setting {
@@ -212,7 +215,13 @@ pub fn flow1d(opts: &CaseOptions) -> Result<Report> {
         .unwrap_or(0.5);
     for s in &settings {
         let m = &models[SIZES.iter().position(|&h| h == s.h).unwrap_or(0)];
-        let samples = run(m, *s, &TIMES)?;
+        // Best of REPEATS runs for the wall times (results are bit-identical between runs).
+        let mut samples = run(m, *s, &TIMES)?;
+        for _ in 1..REPEATS {
+            for (a, b) in samples.iter_mut().zip(run(m, *s, &TIMES)?) {
+                a.wall_s = a.wall_s.min(b.wall_s);
+            }
+        }
         let stiff = s.dt_factor == STIFF_DT_FACTOR && s.scheme == FluidScheme::Implicit;
         for smp in &samples {
             let mut row = Row::new()
