@@ -253,7 +253,9 @@ impl FluidSolver {
         let k = self.params.bulk_modulus;
         for &c in &self.wet_cells {
             let (s, p) = split_fill(self.state.m[c as usize], k);
-            self.p[c as usize] = p;
+            // A prescribed pressure is used exactly, not through the round trip of its fill.
+            let fixed = self.fixed[c as usize];
+            self.p[c as usize] = if fixed.is_nan() { p } else { fixed };
             self.fs[c as usize] = saturation_factor(s);
         }
     }
@@ -374,7 +376,10 @@ impl FluidSolver {
         let k = self.params.bulk_modulus;
         for (i, &c) in self.topo.cell_of_node.iter().enumerate() {
             let (s, p) = if self.geom.cell_wet[c as usize] {
-                split_fill(self.state.m[c as usize], k)
+                (
+                    split_fill(self.state.m[c as usize], k).0,
+                    self.p[c as usize],
+                )
             } else {
                 (0.0, 0.0)
             };
