@@ -42,11 +42,12 @@ pub fn contact_forces(
     forces: &mut [[f64; 2]],
 ) -> ContactStats {
     debug_assert_eq!(friction.pairs.len(), detector.pairs.len());
-    let results: Vec<Option<(PairForce, bool)>> = detector
+    // Only touching pairs produce a result; rayon's collect keeps them in pair order.
+    let results: Vec<(PairForce, bool)> = detector
         .pairs
         .par_iter()
         .zip(friction.slip.par_iter_mut())
-        .map(|(&[a, b], slip)| {
+        .filter_map(|(&[a, b], slip)| {
             let (ta, tb) = (triangles[a as usize], triangles[b as usize]);
             let Some(mut pf) = pair_force(x, ta, tb, law.penalty) else {
                 *slip = [0.0; 2];
@@ -98,7 +99,7 @@ pub fn contact_forces(
         candidates: detector.pairs.len(),
         ..Default::default()
     };
-    for (pf, sliding) in results.into_iter().flatten() {
+    for (pf, sliding) in results {
         stats.touching += 1;
         stats.sliding += sliding as usize;
         for k in 0..6 {

@@ -11,11 +11,13 @@
 //! Everything is deterministic: pairs come out in a fixed order, per-pair forces are computed in
 //! parallel into their own slots and scattered to nodes in pair order.
 
+pub mod bench;
 pub mod forces;
 pub mod friction;
 pub mod nbs;
 pub mod potential;
 
+pub use bench::bench_cases;
 pub use forces::{contact_forces, ContactStats};
 pub use friction::{FrictionState, PairSlip};
 pub use nbs::Detector;

@@ -13,5 +13,6 @@ pub fn verify() -> Vec<Case> {
 pub fn bench() -> Vec<Case> {
     let mut cases = Vec::new();
     cases.extend(fdem_fluid::bench_cases());
+    cases.extend(fdem_contact::bench_cases());
     cases
 }
