@@ -8,7 +8,7 @@ pub fn bench_cases() -> Vec<Case> {
     vec![Case {
         name: "contact",
         about: "NBS detection and contact force time per step vs N (1k–500k triangles)",
-        run: run,
+        run,
     }]
 }
 

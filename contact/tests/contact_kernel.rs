@@ -22,9 +22,9 @@ fn soup(n: usize, seed: u64) -> (Vec<[f64; 2]>, Vec<[u32; 3]>) {
     for i in 0..n {
         let c = [10.0 * r.next(), 10.0 * r.next()];
         let s = 0.05 + 0.2 * r.next();
-        let a = 6.28 * r.next();
+        let a = std::f64::consts::TAU * r.next();
         for k in 0..3 {
-            let ang = a + k as f64 * 2.094;
+            let ang = a + k as f64 * std::f64::consts::TAU / 3.0;
             x.push([c[0] + s * ang.cos(), c[1] + s * ang.sin()]);
         }
         t.push([3 * i as u32, 3 * i as u32 + 1, 3 * i as u32 + 2]);
@@ -36,8 +36,8 @@ fn soup(n: usize, seed: u64) -> (Vec<[f64; 2]>, Vec<[u32; 3]>) {
 fn binning_finds_exactly_the_brute_force_pairs() {
     for (n, seed) in [(50, 1), (800, 7), (3000, 42)] {
         let (x, t) = soup(n, seed);
-        let active: Vec<u32> = (0..n as u32).filter(|i| i % 5 != 3).collect();
-        let exclude = |a: u32, b: u32| (a + b) % 11 == 0;
+        let active: Vec<u32> = (0..n as u32).filter(|i| !(i + 2).is_multiple_of(5)).collect();
+        let exclude = |a: u32, b: u32| (a + b).is_multiple_of(11);
         let mut d = Detector::new(0.02);
         assert!(d.update(&x, &t, &active, exclude));
         let reference = brute_force_pairs(&x, &t, &active, 0.02, exclude);
