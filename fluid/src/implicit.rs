@@ -51,6 +51,8 @@ pub struct ImplicitCache {
     /// Active set: the cell is solved for (saturated).
     saturated: Vec<bool>,
     unknowns: Vec<u32>,
+    /// Residual → pressure weights K_w / V of the unknowns.
+    weight: Vec<f64>,
 }
 
 impl FluidSolver {
@@ -133,6 +135,7 @@ impl FluidSolver {
             w.rhs.clear();
             w.rhs.resize(nu, 0.0);
             w.x.clear();
+            w.weight.resize(nu, 0.0);
             for (u, &c) in w.unknowns.iter().enumerate() {
                 let c = c as usize;
                 let v = self.geom.volume[c];
@@ -167,9 +170,20 @@ impl FluidSolver {
             }
             w.sparse.factor();
             let max_iter = 200 + 2 * nu;
+            // Stop when every residual, read as the pressure error it causes through the
+            // flux-based fill update (K_w r_i / V_i, Pa), is below tolerance × pressure scale.
+            let mut scale = 1.0f64;
+            for (u, &c) in w.unknowns.iter().enumerate() {
+                w.weight[u] = bulk / self.geom.volume[c as usize];
+                scale = scale.max(self.p[c as usize].abs());
+            }
+            for &c in &self.wet_cells {
+                scale = scale.max(w.p_new[c as usize].abs());
+            }
+            let target = self.options.solver_tolerance * scale;
             let it = w
                 .sparse
-                .solve(&w.rhs, &mut w.x, self.options.solver_tolerance, max_iter)
+                .solve(&w.rhs, &mut w.x, &w.weight, target, max_iter)
                 .map_err(|m| {
                     Error::Other(format!(
                         "fluid at t = {t:.6e} s: {m}; use a smaller fluid.dt"

@@ -33,7 +33,8 @@ pub struct Options {
     /// Explicit: most sub-steps allowed in one window before the run stops with advice to
     /// switch to the implicit scheme.
     pub max_substeps: u64,
-    /// Implicit: relative residual of the pressure solve.
+    /// Implicit: tolerance of the pressure solve, relative to the largest pressure: the solve
+    /// stops when every residual, as the pressure error it causes (K_w r_i / V_i), is below it.
     pub solver_tolerance: f64,
     /// Implicit: most active-set passes (re-solves) per step while cells change between
     /// saturated and unsaturated.
@@ -48,7 +49,7 @@ impl Options {
             safety: f.map(|f| f.safety).unwrap_or(0.5),
             dt: f.map(|f| f.dt).unwrap_or(0.0),
             max_substeps: 5_000_000,
-            solver_tolerance: 1e-12,
+            solver_tolerance: 1e-10,
             max_active_set_passes: 8,
         }
     }

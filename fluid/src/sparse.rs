@@ -31,6 +31,7 @@ pub struct SparseSpd {
     p: Vec<f64>,
     q: Vec<f64>,
     x: Vec<f64>,
+    w: Vec<f64>,
 }
 
 impl SparseSpd {
@@ -125,6 +126,7 @@ impl SparseSpd {
             p: vec![0.0; n],
             q: vec![0.0; n],
             x: vec![0.0; n],
+            w: vec![0.0; n],
         };
         (s, entry_of_pair)
     }
@@ -236,22 +238,27 @@ impl SparseSpd {
         }
     }
 
-    /// Solves A x = b (caller numbering) by PCG from the initial guess in `x`, to a relative
-    /// residual `tol` (‖r‖ ≤ tol ‖b‖). Returns the iteration count, or an error message.
+    /// Solves A x = b (caller numbering) by PCG from the initial guess in `x`. It stops when
+    /// every weighted residual is small, max_i w_i |r_i| ≤ `target` (with w_i converting a
+    /// residual into the unit the caller cares about), or when the residual reaches the
+    /// round-off floor ‖r‖ ≤ 1e-15 ‖b‖. Returns the iteration count, or an error message.
     pub fn solve(
         &mut self,
         b: &[f64],
         x: &mut [f64],
-        tol: f64,
+        weights: &[f64],
+        target: f64,
         max_iter: usize,
     ) -> Result<usize, String> {
         let n = self.n;
         if n == 0 {
             return Ok(0);
         }
+        self.w.resize(n, 0.0);
         for i in 0..n {
             let old = self.perm[i] as usize;
             self.x[i] = x[old];
+            self.w[i] = weights[old];
             self.q[i] = 0.0;
         }
         let mut ax = std::mem::take(&mut self.q);
@@ -263,11 +270,19 @@ impl SparseSpd {
             self.r[i] = bi - self.q[i];
             bnorm += bi * bi;
         }
-        let bnorm = bnorm.sqrt();
-        let target = tol * bnorm.max(f64::MIN_POSITIVE);
+        let floor = 1e-15 * bnorm.sqrt();
+        let done = |r: &[f64], w: &[f64]| {
+            let weighted = r
+                .iter()
+                .zip(w)
+                .map(|(r, w)| (r * w).abs())
+                .fold(0.0, f64::max);
+            let norm = r.iter().map(|v| v * v).sum::<f64>().sqrt();
+            (weighted <= target || norm <= floor, weighted)
+        };
         let mut iters = 0;
-        let mut rnorm = self.r.iter().map(|v| v * v).sum::<f64>().sqrt();
-        if rnorm > target {
+        let (mut converged, mut weighted) = done(&self.r, &self.w);
+        if !converged {
             Self::precondition(
                 &self.l_diag,
                 &self.l_off,
@@ -280,11 +295,10 @@ impl SparseSpd {
             );
             self.p.copy_from_slice(&self.z);
             let mut rz: f64 = self.r.iter().zip(&self.z).map(|(a, b)| a * b).sum();
-            while rnorm > target {
+            while !converged {
                 if iters >= max_iter {
                     return Err(format!(
-                        "the implicit pressure solve did not converge in {max_iter} iterations (residual {:.3e} of {:.3e})",
-                        rnorm, bnorm
+                        "the implicit pressure solve did not converge in {max_iter} iterations (weighted residual {weighted:.3e}, target {target:.3e})"
                     ));
                 }
                 iters += 1;
@@ -302,8 +316,8 @@ impl SparseSpd {
                     self.x[i] += alpha * self.p[i];
                     self.r[i] -= alpha * self.q[i];
                 }
-                rnorm = self.r.iter().map(|v| v * v).sum::<f64>().sqrt();
-                if rnorm <= target {
+                (converged, weighted) = done(&self.r, &self.w);
+                if converged {
                     break;
                 }
                 Self::precondition(
@@ -363,7 +377,7 @@ mod tests {
                 b[c] += x_true[c] - x_true[a];
             }
             let mut x = vec![0.0; n];
-            let it = s.solve(&b, &mut x, 1e-13, 100).unwrap();
+            let it = s.solve(&b, &mut x, &vec![1.0; n], 1e-13, 100).unwrap();
             if !cyclic {
                 assert_eq!(it, 1, "a path must be solved exactly by IC(0)");
             }
