@@ -14,6 +14,7 @@ mod explicit;
 pub mod flux;
 mod implicit;
 pub mod network_state;
+pub mod options;
 pub mod output;
 pub mod physics;
 pub mod rigid;

@@ -29,6 +29,8 @@ pub struct NetworkState {
     pub head: Vec<f64>,
     /// Fluid volume of each wet edge (mean floored aperture × length), m² per unit thickness.
     pub edge_volume: Vec<f64>,
+    /// Current length of each edge, m.
+    pub length: Vec<f64>,
     /// Wet edges, ascending (the hot loops run over this list).
     pub wet_edges: Vec<u32>,
     /// Cell is part of the wet network.
@@ -67,6 +69,8 @@ impl NetworkState {
                 EdgeKind::Well { .. } => true,
                 EdgeKind::Joint { preset, .. } => *preset || b,
             }));
+        self.length.clear();
+        self.length.extend_from_slice(input.edge_length);
         self.k.clear();
         self.head.clear();
         self.edge_volume.clear();

@@ -135,6 +135,8 @@ pub fn run_rigid(model: &Model, solver: &mut FluidSolver, opts: &RunOptions) -> 
         "critical_dt_s": solver.critical_step(),
         "injected_volume_m2": solver.injected_volume(),
         "stored_volume_m2": solver.stored_volume(),
+        "injection_pressure_pa": solver.injection_pressure(),
+        "wetted_length_m": solver.wetted_length(),
         "wall_s": wall,
     });
     let csv = opts.out_dir.join("profiles.csv");
