@@ -230,6 +230,13 @@ impl FluidSolver {
                 "fluid window [{t0}, {t1}] s: need finite t0 ≤ t1"
             )));
         }
+        let o = &self.options;
+        if !(o.safety.is_finite() && o.safety > 0.0 && o.dt.is_finite() && o.dt >= 0.0) {
+            return Err(Error::Other(format!(
+                "fluid options: need safety > 0 and dt ≥ 0 s, got safety = {}, dt = {}",
+                o.safety, o.dt
+            )));
+        }
         self.apply_volume_change();
         self.state.started = true;
         let mut stats = WindowStats {
@@ -296,7 +303,8 @@ impl FluidSolver {
     pub(crate) fn pin_fixed_cells(&mut self, dt: f64) {
         let k = self.params.bulk_modulus;
         let mut supply = 0.0;
-        for &c in &self.wet_cells {
+        // Only boundary cells supply anything (they are always wet).
+        for &c in &self.bc_cells {
             let c = c as usize;
             let pf = self.fixed[c];
             if pf.is_nan() {
