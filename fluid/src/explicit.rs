@@ -62,7 +62,8 @@ impl FluidSolver {
             if !self.fixed[c].is_nan() {
                 continue;
             }
-            let m = self.state.m[c] + dt * (self.q[c] + self.source[c]) / self.geom.volume[c];
+            let m = self.state.m[c]
+                + dt * ((self.q[c] + self.source[c]) / self.geom.volume[c] + self.dm_rate[c]);
             if !(m.is_finite() && m <= 2.0) {
                 return self.check_fill(c as u32, m, t + dt);
             }

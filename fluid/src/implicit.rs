@@ -140,7 +140,7 @@ impl FluidSolver {
                 let c = c as usize;
                 let v = self.geom.volume[c];
                 w.sparse.add_diag(u as u32, v / bulk);
-                w.rhs[u] = v * (self.state.m[c] - 1.0) + dt * self.source[c];
+                w.rhs[u] = v * (self.state.m[c] - 1.0 + dt * self.dm_rate[c]) + dt * self.source[c];
                 w.x.push(self.p[c]);
             }
             for (pos, &e) in self.geom.wet_edges.iter().enumerate() {
@@ -210,7 +210,8 @@ impl FluidSolver {
                 if !self.fixed[c].is_nan() {
                     continue;
                 }
-                let m = self.state.m[c] + dt * (self.q[c] + self.source[c]) / self.geom.volume[c];
+                let m = self.state.m[c]
+                    + dt * ((self.q[c] + self.source[c]) / self.geom.volume[c] + self.dm_rate[c]);
                 w.m_new[c] = m;
                 if w.saturated[c] && m < 1.0 - EPS {
                     w.saturated[c] = false;

@@ -43,6 +43,10 @@ pub struct FluidSolver {
     pub(crate) fixed: Vec<f64>,
     pub(crate) source: Vec<f64>,
     pub(crate) implicit: ImplicitCache,
+    /// Fill change still to apply from the last geometry change (−ΔV/V_m), per cell.
+    pending_dm: Vec<f64>,
+    /// Rate at which the current window applies it, 1/s, per cell.
+    pub(crate) dm_rate: Vec<f64>,
     node_p: Vec<f64>,
     node_s: Vec<f64>,
     last: WindowStats,
@@ -98,6 +102,8 @@ impl FluidSolver {
             fixed: vec![f64::NAN; n],
             source: vec![0.0; n],
             implicit: ImplicitCache::default(),
+            pending_dm: vec![0.0; n],
+            dm_rate: vec![0.0; n],
             node_p: vec![0.0; network.n_nodes()],
             node_s: vec![0.0; network.n_nodes()],
             network,
@@ -174,8 +180,7 @@ impl FluidSolver {
                 continue;
             }
             if v0 > 0.0 && self.state.started {
-                self.state.m[c] -= (v - v0) / (0.5 * (v + v0));
-                self.state.m[c] = self.state.m[c].max(0.0);
+                self.pending_dm[c] -= (v - v0) / (0.5 * (v + v0));
             } else if v0 > 0.0 {
                 // Before the first window: the initial fill refers to the current geometry.
             } else {
@@ -239,6 +244,19 @@ impl FluidSolver {
         }
         self.apply_volume_change();
         self.state.started = true;
+        // The geometry change is spread evenly over the window (the apertures move from the
+        // old to the new values during it), so flow can relieve a closing fracture.
+        let span = t1 - t0;
+        for c in 0..self.topo.n_cells {
+            let dm = std::mem::take(&mut self.pending_dm[c]);
+            if span > 0.0 {
+                self.dm_rate[c] = dm / span;
+            } else {
+                self.dm_rate[c] = 0.0;
+                self.state.m[c] = (self.state.m[c] + dm).max(0.0);
+            }
+        }
+        self.update_cell_fields();
         let mut stats = WindowStats {
             critical_dt: self.critical_step(),
             ..Default::default()
@@ -293,7 +311,7 @@ impl FluidSolver {
             FluidScheme::Implicit => "use a smaller fluid.dt, or check that every injection reaches an open fracture or well",
         };
         Err(Error::Other(format!(
-            "fluid diverged at t = {t:.6e} s: pressure {p:.3e} Pa at node near ({:.4}, {:.4}) m exceeds the bulk modulus K_w = {:.3e} Pa; {cure}",
+            "fluid diverged at t = {t:.6e} s: pressure {p:.3e} Pa at node near ({:.4}, {:.4}) m exceeds the bulk modulus K_w = {:.3e} Pa (fluid compressed by more than 100 %: an unstable step, or fluid trapped in a closing fracture); {cure}",
             xy[0], xy[1], self.params.bulk_modulus
         )))
     }
@@ -412,6 +430,7 @@ impl FluidSolver {
             if !done[c as usize] {
                 done[c as usize] = true;
                 self.state.m[c as usize] = 1.0 + pressure[i] / self.params.bulk_modulus;
+                self.pending_dm[c as usize] = 0.0;
             }
         }
         self.update_cell_fields();
@@ -431,6 +450,7 @@ impl FluidSolver {
             ));
         }
         self.state = s.clone();
+        self.pending_dm.fill(0.0);
         self.geometry_changed = true;
         self.apply_volume_change();
         self.refresh_outputs();
