@@ -37,8 +37,10 @@ impl Options {
     }
 }
 
-/// A restorable snapshot of the solver's evolving state (for implicit coupling and FMU state).
-#[derive(Debug, Clone, PartialEq)]
+/// A restorable snapshot of the solver's evolving state (for implicit coupling and FMU state;
+/// serialisable with serde — use an exact float format, e.g. serde_json with its
+/// `float_roundtrip` feature, for a bit-identical restore).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FluidState {
     pub time: f64,
     /// Fill per cell.

@@ -381,6 +381,34 @@ impl FluidSolver {
             .map(|&c| self.geom.volume[c as usize] * self.state.m[c as usize])
             .sum()
     }
+    /// Estimated normal stiffness the saturated fluid adds at each hydraulic node, N/m per unit
+    /// thickness (DESIGN §7: a saturated node acts on the fracture faces as a spring): moving a
+    /// face by dx changes the node volume by L dx (L = half the wet edge length at the node), the
+    /// pressure by K_w L dx / V, the face force by L dp, so k_f = K_w L² / V. 0 where the node is
+    /// dry, unsaturated or has a prescribed pressure. For the solid's stable time step.
+    pub fn fluid_stiffness(&self) -> Vec<f64> {
+        let mut half_len = vec![0.0; self.topo.n_cells];
+        for &e in &self.geom.wet_edges {
+            let [a, b] = self.topo.edge_cells[e as usize];
+            half_len[a as usize] += 0.5 * self.geom.length[e as usize];
+            half_len[b as usize] += 0.5 * self.geom.length[e as usize];
+        }
+        self.topo
+            .cell_of_node
+            .iter()
+            .map(|&c| {
+                let c = c as usize;
+                let saturated =
+                    self.geom.cell_wet[c] && self.state.m[c] >= 1.0 && self.fixed[c].is_nan();
+                if saturated && self.geom.volume[c] > 0.0 {
+                    self.params.bulk_modulus * half_len[c] * half_len[c] / self.geom.volume[c]
+                } else {
+                    0.0
+                }
+            })
+            .collect()
+    }
+
     /// Total length of the wet edges, m (a scalar diagnostic of DESIGN §7).
     pub fn wetted_length(&self) -> f64 {
         self.geom
