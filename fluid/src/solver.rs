@@ -196,9 +196,11 @@ impl FluidSolver {
         let k = self.params.bulk_modulus;
         for &c in &self.wet_cells {
             let (s, p) = split_fill(self.state.m[c as usize], k);
-            // A prescribed pressure is used exactly, not through the round trip of its fill.
+            // A prescribed pressure holds (exactly, not through the round trip of its fill) and
+            // its cell is saturated from the moment the condition is in force.
             let fixed = self.fixed[c as usize];
-            self.p[c as usize] = if fixed.is_nan() { p } else { fixed };
+            let (s, p) = if fixed.is_nan() { (s, p) } else { (1.0, fixed) };
+            self.p[c as usize] = p;
             self.fs[c as usize] = saturation_factor(s);
         }
     }
@@ -275,6 +277,7 @@ impl FluidSolver {
         for b in cuts {
             if b > a {
                 self.bcs.apply(a, &mut self.fixed, &mut self.source);
+                self.update_cell_fields();
                 let s = match self.options.scheme {
                     FluidScheme::Explicit => self.explicit_window(a, b, stats.critical_dt)?,
                     FluidScheme::Implicit => self.implicit_window(a, b)?,

@@ -83,3 +83,33 @@ fn runs_are_bit_identical() {
         assert_eq!(go(), go(), "{scheme}");
     }
 }
+
+/// An empty fracture filled by the implicit scheme with one step per 0.05 s window (about
+/// 4000× the critical step): pressures stay in [0, p0], saturations in [0, 1], volume is
+/// conserved (1e-9) and the front advances every few windows.
+#[test]
+fn implicit_front_with_huge_steps() {
+    let sc = scene(
+        "initial_saturation = 0.0\nscheme = \"implicit\"",
+        "[[injection]]\npoint = [0.0, 0.0]\npressure = 1.0e6\n",
+    );
+    let mut s = FluidSolver::with_network(&sc, chain([0.0, 0.0], [1.0, 0.0], 10)).unwrap();
+    set_uniform(&mut s, &[5e-5; 10]);
+    let mut wet_nodes = vec![];
+    for w in 0..10 {
+        s.advance(w as f64 * 0.05, (w + 1) as f64 * 0.05).unwrap();
+        assert!(
+            s.pressure().iter().all(|&p| (0.0..=1.0e6).contains(&p)),
+            "{:?}",
+            s.pressure()
+        );
+        assert!(s.saturation().iter().all(|&x| (0.0..=1.0).contains(&x)));
+        let inj = s.injected_volume();
+        assert!((s.stored_volume() - inj).abs() <= 1e-9 * inj);
+        wet_nodes.push(s.saturation().iter().filter(|&&x| x > 0.0).count());
+    }
+    assert!(
+        wet_nodes.windows(2).all(|w| w[1] >= w[0]) && wet_nodes[9] >= wet_nodes[0] + 3,
+        "{wet_nodes:?}"
+    );
+}
