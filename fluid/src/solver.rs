@@ -33,6 +33,8 @@ pub struct FluidSolver {
     /// Reservoir area of each hole cell, m².
     hole_area: Vec<f64>,
     bc_cells: Vec<u32>,
+    /// Earliest start of a prescribed pressure on each cell, s (∞ = none).
+    pressure_start: Vec<f64>,
     /// Wet cells, ascending.
     pub(crate) wet_cells: Vec<u32>,
     geometry_changed: bool,
@@ -57,6 +59,12 @@ impl FluidSolver {
     /// at the floor δ₀ everywhere, with nothing broken (fluid-only runs set them with
     /// [`FluidSolver::set_apertures`], e.g. from [`crate::rigid::rigid_apertures`]).
     pub fn new(model: &Model) -> Result<FluidSolver> {
+        if model.scene.scene.fluid.is_none() {
+            return Err(model.scene.error(
+                "fluid",
+                "the scene has no [fluid] section: there is nothing for the fluid solver to do",
+            ));
+        }
         FluidSolver::with_network(&model.scene.scene, model.network.clone())
     }
 
@@ -73,6 +81,13 @@ impl FluidSolver {
         for (c, h) in topo.cell_hole.iter().enumerate() {
             if let Some(hole) = h.and_then(|h| scene.domain.holes.get(h as usize)) {
                 hole_area[c] = std::f64::consts::PI * hole.radius * hole.radius;
+            }
+        }
+        let mut pressure_start = vec![f64::INFINITY; topo.n_cells];
+        for b in &bcs.list {
+            if let crate::bc::BcKind::Pressure(_) = b.kind {
+                let ps = &mut pressure_start[b.cell as usize];
+                *ps = ps.min(b.start);
             }
         }
         let mut bc_cells: Vec<u32> = bcs.cells().collect();
@@ -94,6 +109,7 @@ impl FluidSolver {
             },
             hole_area,
             bc_cells,
+            pressure_start,
             wet_cells: vec![],
             geometry_changed: true,
             p: vec![0.0; n],
@@ -206,23 +222,25 @@ impl FluidSolver {
     }
 
     /// Explicit critical step of paper eq. 15, Δt_f = min_i V_i / (K_w Σ_j k_ij), over the wet
-    /// cells without a prescribed pressure, s (∞ when nothing flows).
+    /// cells without a prescribed pressure in force at the current time, s (∞ when nothing
+    /// flows).
     pub fn critical_step(&self) -> f64 {
+        self.critical_step_at(self.state.time)
+    }
+
+    fn critical_step_at(&self, t: f64) -> f64 {
         let mut dt = f64::INFINITY;
         for &c in &self.wet_cells {
+            if self.pressure_start[c as usize] <= t {
+                continue;
+            }
             let mut sum_k = 0.0;
             for &e in self.topo.edges_of(c as usize) {
                 if self.geom.wet[e as usize] {
                     sum_k += self.geom.k[e as usize];
                 }
             }
-            if sum_k > 0.0
-                && !self
-                    .bcs
-                    .list
-                    .iter()
-                    .any(|b| b.cell == c && matches!(b.kind, crate::bc::BcKind::Pressure(_)))
-            {
+            if sum_k > 0.0 {
                 dt = dt.min(self.geom.volume[c as usize] / (self.params.bulk_modulus * sum_k));
             }
         }
@@ -260,7 +278,7 @@ impl FluidSolver {
         }
         self.update_cell_fields();
         let mut stats = WindowStats {
-            critical_dt: self.critical_step(),
+            critical_dt: self.critical_step_at(t0),
             ..Default::default()
         };
         let mut cuts: Vec<f64> = self
