@@ -75,6 +75,7 @@ impl FluidSolver {
             .as_ref()
             .ok_or_else(|| Error::Other("fluid: the scene has no [fluid] section".into()))?;
         let params = Params::from_scene(fluid);
+        check_network(&network)?;
         let topo = Topology::build(&network);
         let bcs = Bcs::resolve(&scene.injection, &network, &topo)?;
         let mut hole_area = vec![0.0; topo.n_cells];
@@ -510,4 +511,42 @@ impl FluidSolver {
     pub fn is_well(&self, e: usize) -> bool {
         matches!(self.network.edge_kind[e], EdgeKind::Well { .. })
     }
+}
+
+/// A hand-built or external network must be consistent before it is indexed.
+fn check_network(net: &Network) -> Result<()> {
+    let (n, m) = (net.node_xy.len(), net.edge_nodes.len());
+    let bad = |what: String| Err(Error::Other(format!("network: {what}")));
+    if net.node_vertex.len() != n || net.node_hole.len() != n {
+        return bad(format!(
+            "node arrays differ in length ({} vertices, {n} coordinates, {} hole tags)",
+            net.node_vertex.len(),
+            net.node_hole.len()
+        ));
+    }
+    if net.edge_kind.len() != m || net.edge_length.len() != m {
+        return bad(format!(
+            "edge arrays differ in length ({m} edges, {} kinds, {} lengths)",
+            net.edge_kind.len(),
+            net.edge_length.len()
+        ));
+    }
+    if let Some(e) = net
+        .edge_nodes
+        .iter()
+        .position(|e| e[0] as usize >= n || e[1] as usize >= n)
+    {
+        return bad(format!(
+            "edge {e} refers to node {:?}, but there are {n} nodes",
+            net.edge_nodes[e]
+        ));
+    }
+    if let Some(i) = net
+        .node_xy
+        .iter()
+        .position(|p| !(p[0].is_finite() && p[1].is_finite()))
+    {
+        return bad(format!("node {i} has coordinates {:?}", net.node_xy[i]));
+    }
+    Ok(())
 }

@@ -97,3 +97,15 @@ fn nan_inf_and_wrong_sizes_are_clear_errors() {
     run(&mut s, 2e-3, 2);
     assert!(s.pressure().iter().all(|p| p.is_finite() && *p >= 0.0));
 }
+
+#[test]
+fn inconsistent_network_is_an_error() {
+    let sc = scene("", "[[injection]]\npoint = [0.0, 0.0]\npressure = 1.0e6\n");
+    let mut net = chain([0.0, 0.0], [1.0, 0.0], 3);
+    net.edge_nodes[2] = [2, 9];
+    let err = FluidSolver::with_network(&sc, net)
+        .err()
+        .expect("must fail")
+        .to_string();
+    assert!(err.contains("edge 2 refers to node"), "{err}");
+}
