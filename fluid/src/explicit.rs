@@ -69,10 +69,9 @@ impl FluidSolver {
             }
             // A cell drained below empty (possible only through the saturation average of
             // eq. 12 with gravity) is clamped at s = 0.
-            self.state.m[c] = m.max(0.0);
+            self.set_fill(c, m.max(0.0));
         }
         self.pin_fixed_cells(dt);
-        self.update_cell_fields();
         Ok(())
     }
 }

@@ -98,11 +98,10 @@ impl FluidSolver {
             if self.fixed[c].is_nan() {
                 let m = self.implicit.m_new[c];
                 self.check_fill(c as u32, m, t + dt)?;
-                self.state.m[c] = m.max(0.0);
+                self.set_fill(c, m.max(0.0));
             }
         }
         self.pin_fixed_cells(dt);
-        self.update_cell_fields();
         Ok(counts)
     }
 

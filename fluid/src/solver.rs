@@ -354,8 +354,19 @@ impl FluidSolver {
             let m_new = 1.0 + pf / k;
             supply += self.geom.volume[c] * (m_new - self.state.m[c]) - dt * self.q[c];
             self.state.m[c] = m_new;
+            self.p[c] = pf;
+            self.fs[c] = 1.0;
         }
         self.state.injected += supply;
+    }
+
+    /// Sets the fill of a free cell and its pressure and saturation factor.
+    #[inline]
+    pub(crate) fn set_fill(&mut self, c: usize, m: f64) {
+        let (s, p) = split_fill(m, self.params.bulk_modulus);
+        self.state.m[c] = m;
+        self.p[c] = p;
+        self.fs[c] = saturation_factor(s);
     }
 
     fn refresh_outputs(&mut self) {
