@@ -503,17 +503,21 @@ impl FluidSolver {
     pub fn checkpoint(&self) -> FluidState {
         self.state.clone()
     }
-    /// Returns to a snapshot taken by [`FluidSolver::checkpoint`] on this solver.
+    /// Returns to a snapshot taken by [`FluidSolver::checkpoint`] on this solver. Apertures may be
+    /// set before or after; the next advance continues exactly as the run that took the snapshot
+    /// would have with the same apertures.
     pub fn restore(&mut self, s: &FluidState) -> Result<()> {
-        if s.m.len() != self.topo.n_cells {
+        if s.m.len() != self.topo.n_cells || s.v_ref.len() != self.topo.n_cells {
             return Err(Error::Other(
                 "fluid state: snapshot of a different network".into(),
             ));
         }
         self.state = s.clone();
         self.pending_dm.fill(0.0);
+        // The change from the snapshot's geometry to the one in force at the next advance is
+        // applied by that advance, exactly as in an uninterrupted run.
         self.geometry_changed = true;
-        self.apply_volume_change();
+        self.update_cell_fields();
         self.refresh_outputs();
         Ok(())
     }

@@ -20,21 +20,24 @@ fn solver(scheme: &str, bulk: f64) -> FluidSolver {
 fn restore_continues_bit_identically() {
     for scheme in ["explicit", "implicit"] {
         let aps = [5e-5, 4e-5, 6e-5, 3e-5, 5e-5];
+        let aps2 = [6e-5, 5e-5, 5e-5, 4e-5, 7e-5];
         let mut a = solver(scheme, 2e9);
         set_uniform(&mut a, &aps);
         a.advance(0.0, 1e-3).unwrap();
         let snap = serde_json::to_string(&a.checkpoint()).unwrap();
+        set_uniform(&mut a, &aps2);
         a.advance(1e-3, 2e-3).unwrap();
         let reference = a.pressure().to_vec();
-        // Perturb: another window with other apertures, then go back.
+        // Same start, then a window with other apertures; go back (as an implicit coupling
+        // iteration does: restore first, then the new apertures) and redo the window.
         let mut b = solver(scheme, 2e9);
         set_uniform(&mut b, &aps);
         b.advance(0.0, 1e-3).unwrap();
         set_uniform(&mut b, &[1e-4; 5]);
         b.advance(1e-3, 2e-3).unwrap();
         let state: FluidState = serde_json::from_str(&snap).unwrap();
-        set_uniform(&mut b, &aps);
         b.restore(&state).unwrap();
+        set_uniform(&mut b, &aps2);
         b.advance(1e-3, 2e-3).unwrap();
         assert_eq!(b.pressure(), &reference[..], "{scheme}");
     }
