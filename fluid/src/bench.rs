@@ -1,8 +1,8 @@
 //! Benchmark `fluid` (DESIGN §11): node-updates per second of the explicit and the implicit
 //! scheme on networks of about 1k, 10k and 100k edges. Timing is reported, never asserted.
 //!
-//! Networks: a square lattice of fractures (loops everywhere: the hard case for the IC(0)
-//! preconditioner) and a single straight chain (a tree: the IC(0) factor is exact). Spacing
+//! Networks: a square lattice of fractures (loops everywhere: the hard case for the MIC(0)
+//! preconditioner) and a single straight chain (a tree: the incomplete factor is exact). Spacing
 //! 0.1 m, apertures 5e-5 m × (1 ± 0.5) varying deterministically per edge, water, saturated,
 //! 10 MPa at one corner / end. Explicit: 200 sub-steps at the automatic step (safety × eq. 15).
 //! Implicit: 20 steps of 100× the explicit critical step. A node-update is one cell advanced by
