@@ -1,0 +1,305 @@
+//! Cohesive joints: Munjiza's combined single and smeared crack model (paper §2.4, eqs. 5–8;
+//! DESIGN §5).
+//!
+//! A 4-node joint sits between the faces A (nodes a0, a1 of triangle 0) and B (b0, b1 of
+//! triangle 1). The midline runs from m₀ = (x_a0 + x_b0)/2 to m₁ = (x_a1 + x_b1)/2; its unit
+//! direction is e, its length h, and n = (e_y, −e_x) points from A into B. At the three
+//! integration points (ends and middle, Simpson weights h/6, 2h/3, h/6) the separation
+//! δ = x_B − x_A gives the opening o = δ·n (> 0 = separation) and the slip s = δ·e.
+//!
+//! Law at a point (h₀ = the joint's initial length, p = normal penalty, p_t = tangential, Pa):
+//! - peak opening o_p = 2 h₀ f_t / p, peak slip s_p = 2 h₀ f_s / p_t;
+//! - Mohr–Coulomb strength f_s = c + σ_n tan φ (eq. 5) and residual f_r = σ_n tan φ_r (eq. 6),
+//!   σ_n ≥ 0 the compressive normal stress;
+//! - softening ranges from the fracture energies (eq. 8): o_r − o_p = G_I / (f_t I_z) and
+//!   s_r − s_p = G_II / ((f_s − f_r) I_z) with I_z = ∫₀¹ z(D) dD ≈ 0.3863, so the softening
+//!   branch dissipates exactly G_I (G_II);
+//! - damage D = √(D_o² + D_s²), D_o = (o − o_p)/(o_r − o_p) for o > o_p, D_s likewise for |s|
+//!   (eq. 7); z(D) = [1 − (a+b−1)/(a+b) · exp(D (a + c b)/((a+b)(1−a−b)))]·[a(1−D) + b(1−D)^c]
+//!   with a = 0.63, b = 1.8, c = 6.0;
+//! - normal stress: o < 0 → σ = 2 o f_t / o_p (penalty); o ≥ 0 → σ = z(D) f_t g(min(o/o_p, 1))
+//!   with g(r) = 2r − r² (so σ = (2o/o_p − (o/o_p)²) f_t before the peak and z(D) f_t after it);
+//! - shear stress: τ = sign(s) g(min(|s|/s_p, 1)) (f_r + z(D)(f_s − f_r)) (pre-peak curve g f_s,
+//!   after the peak f_r + z(D)(f_s − f_r));
+//! - a joint breaks when D ≥ 1 at 2 of its 3 points. A broken joint carries no tension; in
+//!   compression (contact mode "joints") it keeps the normal penalty and Coulomb friction with
+//!   the residual angle, τ = clamp((p_t/h₀)(s − s_pl), ±f_r), s_pl being a per-point plastic
+//!   slip.
+//!
+//! Sign convention: σ > 0 is tension. The joint pulls B back towards A by −(σ n + τ e) per unit
+//! length and pushes A by the opposite.
+
+use fdem_scene::scene::Joints as JointSettings;
+
+/// Munjiza's softening constants.
+pub const Z_A: f64 = 0.63;
+pub const Z_B: f64 = 1.8;
+pub const Z_C: f64 = 6.0;
+
+/// The softening curve z(D), D ∈ [0, 1]: z(0) = 1, z(1) = 0.
+#[inline]
+pub fn z(d: f64) -> f64 {
+    let d = d.clamp(0.0, 1.0);
+    let (a, b, c) = (Z_A, Z_B, Z_C);
+    let e = (d * (a + c * b) / ((a + b) * (1.0 - a - b))).exp();
+    let u = 1.0 - d;
+    (1.0 - (a + b - 1.0) / (a + b) * e) * (a * u + b * u.powi(6))
+}
+
+/// I_z = ∫₀¹ z(D) dD by composite Simpson (2000 intervals; ≈ 0.3863).
+pub fn z_integral() -> f64 {
+    let n = 2000;
+    let h = 1.0 / n as f64;
+    let mut s = z(0.0) + z(1.0);
+    for i in 1..n {
+        s += if i % 2 == 1 { 4.0 } else { 2.0 } * z(i as f64 * h);
+    }
+    s * h / 3.0
+}
+
+/// Material constants of the joint law.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointLaw {
+    /// Tensile strength f_t, Pa.
+    pub ft: f64,
+    /// Cohesion c, Pa.
+    pub cohesion: f64,
+    pub tan_phi: f64,
+    pub tan_phi_r: f64,
+    /// Fracture energies, J/m².
+    pub gi: f64,
+    pub gii: f64,
+    /// Normal and tangential penalty, Pa.
+    pub p: f64,
+    pub pt: f64,
+    /// ∫₀¹ z dD.
+    pub iz: f64,
+    /// Opening softening range o_r − o_p = G_I / (f_t I_z), m (0 for a contact-only law).
+    pub dro: f64,
+    /// What a broken joint carries in compression.
+    pub contact: bool,
+}
+
+impl JointLaw {
+    pub fn new(j: &JointSettings, young: f64, contact: bool) -> JointLaw {
+        let rad = |deg: f64| deg.to_radians().tan();
+        JointLaw {
+            ft: j.tensile_strength,
+            cohesion: j.cohesion,
+            tan_phi: rad(j.friction_angle),
+            tan_phi_r: rad(j.residual_friction_angle.unwrap_or(j.friction_angle)),
+            gi: j.gi,
+            gii: j.gii,
+            p: j.normal_penalty * young,
+            pt: j.shear_penalty * young,
+            iz: z_integral(),
+            dro: 0.0,
+            contact,
+        }
+        .with_range()
+    }
+
+    fn with_range(mut self) -> Self {
+        self.dro = if self.ft > 0.0 {
+            self.gi / (self.ft * self.iz)
+        } else {
+            0.0
+        };
+        self
+    }
+
+    /// Preset-fracture joints without `[joints]`: a penalty and friction for contact only.
+    pub fn contact_only(young: f64, penalty: f64, friction_deg: f64, contact: bool) -> JointLaw {
+        let t = friction_deg.to_radians().tan();
+        JointLaw {
+            ft: 0.0,
+            cohesion: 0.0,
+            tan_phi: t,
+            tan_phi_r: t,
+            gi: 0.0,
+            gii: 0.0,
+            p: penalty * young,
+            pt: penalty * young,
+            iz: z_integral(),
+            dro: 0.0,
+            contact,
+        }
+    }
+
+    /// Peak opening o_p = 2 h f_t / p, m.
+    pub fn peak_opening(&self, h: f64) -> f64 {
+        2.0 * h * self.ft / self.p
+    }
+
+    /// Opening softening range o_r − o_p = G_I/(f_t I_z), m.
+    pub fn opening_range(&self) -> f64 {
+        self.dro
+    }
+}
+
+/// Stress at one integration point of an intact joint: (σ, τ, D).
+/// `k_n` = p/h₀ (Pa/m), `op` = o_p, `dro` = o_r − o_p, `h0` = initial length.
+#[inline(always)]
+pub fn intact_point(law: &JointLaw, h0: f64, op: f64, dro: f64, o: f64, s: f64) -> (f64, f64, f64) {
+    let sigma_c = if o < 0.0 { 2.0 * o * law.ft / op } else { 0.0 };
+    let sn = -sigma_c;
+    let fs = law.cohesion + sn * law.tan_phi;
+    let fr = sn * law.tan_phi_r;
+    let sp = 2.0 * h0 * fs / law.pt;
+    let abs_s = s.abs();
+    let d_o = if o > op { (o - op) / dro } else { 0.0 };
+    let d_s = if abs_s > sp {
+        let drs = law.gii / ((fs - fr).max(1e-9 * law.ft) * law.iz);
+        (abs_s - sp) / drs
+    } else {
+        0.0
+    };
+    let d = (d_o * d_o + d_s * d_s).sqrt();
+    let zd = if d > 0.0 { z(d) } else { 1.0 };
+    let g = |r: f64| {
+        let r = r.min(1.0);
+        2.0 * r - r * r
+    };
+    let sigma = if o < 0.0 {
+        sigma_c
+    } else {
+        zd * law.ft * g(o / op)
+    };
+    let tau = if sp > 0.0 {
+        s.signum() * g(abs_s / sp) * (fr + zd * (fs - fr))
+    } else {
+        0.0
+    };
+    (sigma, tau, d)
+}
+
+/// Stress at one point of a broken joint (σ ≤ 0, friction); updates the plastic slip `s_pl`.
+/// `k_n` = p/h₀ and `k_t` = p_t/h₀, Pa/m.
+#[inline(always)]
+pub fn broken_point(
+    law: &JointLaw,
+    k_n: f64,
+    k_t: f64,
+    o: f64,
+    s: f64,
+    s_pl: &mut f64,
+) -> (f64, f64) {
+    if o >= 0.0 || !law.contact {
+        *s_pl = s;
+        return (0.0, 0.0);
+    }
+    let sigma = k_n * o;
+    let fr = -sigma * law.tan_phi_r;
+    let trial = k_t * (s - *s_pl);
+    if trial.abs() > fr {
+        let t = trial.signum() * fr;
+        *s_pl = s - t / k_t;
+        (sigma, t)
+    } else {
+        (sigma, trial)
+    }
+}
+
+/// Joint geometry at the current positions: (e, n, h) of the midline.
+#[inline(always)]
+pub fn frame(x: &[[f64; 2]; 4]) -> ([f64; 2], [f64; 2], f64) {
+    let ex = 0.5 * (x[1][0] + x[3][0] - x[0][0] - x[2][0]);
+    let ey = 0.5 * (x[1][1] + x[3][1] - x[0][1] - x[2][1]);
+    let h = (ex * ex + ey * ey).sqrt();
+    let (ex, ey) = (ex / h, ey / h);
+    ([ex, ey], [ey, -ex], h)
+}
+
+/// Opening and slip at the two ends (node pairs a0–b0 and a1–b1) of a joint, m.
+#[inline(always)]
+pub fn end_separation(x: &[[f64; 2]; 4]) -> ([f64; 2], [f64; 2]) {
+    let (e, n, _) = frame(x);
+    let d0 = [x[2][0] - x[0][0], x[2][1] - x[0][1]];
+    let d1 = [x[3][0] - x[1][0], x[3][1] - x[1][1]];
+    let dot = |a: [f64; 2], b: [f64; 2]| a[0] * b[0] + a[1] * b[1];
+    ([dot(d0, n), dot(d1, n)], [dot(d0, e), dot(d1, e)])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn z_is_one_at_zero_and_zero_at_one_and_integrates_to_0_3863() {
+        assert!((z(0.0) - 1.0).abs() < 1e-14);
+        assert!(z(1.0).abs() < 1e-14);
+        let iz = z_integral();
+        assert!((iz - 0.3863).abs() < 5e-4, "I_z = {iz}");
+    }
+
+    fn law() -> JointLaw {
+        let j = JointSettings {
+            zones: vec![],
+            tensile_strength: 1e6,
+            cohesion: 2e6,
+            friction_angle: 30.0,
+            residual_friction_angle: Some(20.0),
+            gi: 50.0,
+            gii: 200.0,
+            normal_penalty: 10.0,
+            shear_penalty: 10.0,
+        };
+        JointLaw::new(&j, 1e10, true)
+    }
+
+    #[test]
+    fn normal_law_peaks_at_ft_and_softening_dissipates_gi() {
+        let l = law();
+        let h = 0.01;
+        let op = l.peak_opening(h);
+        let dro = l.opening_range();
+        let (s_peak, _, _) = intact_point(&l, h, op, dro, op, 0.0);
+        assert!((s_peak - l.ft).abs() < 1e-9 * l.ft);
+        // ∫ σ do over the softening branch by the trapezoid rule.
+        let n = 20000;
+        let mut w = 0.0;
+        for i in 0..n {
+            let (o0, o1) = (
+                op + dro * i as f64 / n as f64,
+                op + dro * (i + 1) as f64 / n as f64,
+            );
+            let s0 = intact_point(&l, h, op, dro, o0, 0.0).0;
+            let s1 = intact_point(&l, h, op, dro, o1, 0.0).0;
+            w += 0.5 * (s0 + s1) * (o1 - o0);
+        }
+        assert!(
+            (w - l.gi).abs() < 1e-3 * l.gi,
+            "dissipated {w} vs GI {}",
+            l.gi
+        );
+        let (s_end, _, d) = intact_point(&l, h, op, dro, op + dro, 0.0);
+        assert!(s_end.abs() < 1e-9 && (d - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn shear_strength_follows_mohr_coulomb() {
+        let l = law();
+        let h = 0.01;
+        let op = l.peak_opening(h);
+        let dro = l.opening_range();
+        let sigma_n = 3e6; // compressive
+        let o = -sigma_n * op / (2.0 * l.ft);
+        let fs = l.cohesion + sigma_n * l.tan_phi;
+        let sp = 2.0 * h * fs / l.pt;
+        let (sig, tau, d) = intact_point(&l, h, op, dro, o, sp);
+        assert!((sig + sigma_n).abs() < 1e-6 * sigma_n);
+        assert!((tau - fs).abs() < 1e-9 * fs && d == 0.0);
+        let (_, tau_neg, _) = intact_point(&l, h, op, dro, o, -sp);
+        assert_eq!(tau_neg, -tau);
+    }
+
+    #[test]
+    fn broken_joint_has_no_tension_and_coulomb_friction() {
+        let l = law();
+        let (kn, kt) = (l.p / 0.01, l.pt / 0.01);
+        let mut spl = 0.0;
+        assert_eq!(broken_point(&l, kn, kt, 1e-5, 1e-3, &mut spl), (0.0, 0.0));
+        let (sig, tau) = broken_point(&l, kn, kt, -1e-6, 2e-3, &mut spl);
+        assert!(sig < 0.0 && (tau - (-sig) * l.tan_phi_r).abs() < 1e-9 * tau.abs());
+    }
+}

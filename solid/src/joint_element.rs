@@ -1,0 +1,126 @@
+//! The joint elements as a structure of arrays and their force kernel (law in [`crate::joint`]),
+//! including the fluid-pressure loading of broken joint faces (paper eqs. 16–18).
+
+use crate::joint::{broken_point, frame, intact_point, JointLaw};
+
+/// Joint data, one entry per joint of the discretisation (same index).
+#[derive(Debug, Clone, Default)]
+pub struct JointElements {
+    /// FDEM nodes [a0, a1, b0, b1] (face A = triangle 0, face B = triangle 1).
+    pub nodes: Vec<[u32; 4]>,
+    /// Initial length h₀, m.
+    pub h0: Vec<f64>,
+    /// Peak opening o_p = 2 h₀ f_t / p, m.
+    pub op: Vec<f64>,
+    /// Fluid pressure at the two ends (vertices v0, v1), Pa.
+    pub pressure: Vec<[f64; 2]>,
+    /// Broken (preset or failed).
+    pub broken: Vec<bool>,
+    /// Largest damage D reached at each integration point (end 0, middle, end 1).
+    pub damage: Vec<[f64; 3]>,
+    /// Plastic slip of the friction law of broken joints, m.
+    pub slip_pl: Vec<[f64; 3]>,
+}
+
+impl JointElements {
+    pub fn len(&self) -> usize {
+        self.nodes.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+}
+
+/// Mutable per-joint state passed to the kernel.
+pub struct JointState<'a> {
+    pub broken: &'a mut bool,
+    pub damage: &'a mut [f64; 3],
+    pub slip_pl: &'a mut [f64; 3],
+}
+
+/// Forces of one joint on its nodes [a0, a1, b0, b1], N per unit thickness, including the
+/// pressure load when broken. Updates damage, plastic slip and the broken flag (D ≥ 1 at 2 of
+/// the 3 points).
+#[inline(always)]
+pub fn joint_forces(
+    law: &JointLaw,
+    h0: f64,
+    op: f64,
+    pressure: [f64; 2],
+    x: &[[f64; 2]; 4],
+    st: JointState,
+) -> [[f64; 2]; 4] {
+    let (e, n, h) = frame(x);
+    let d0 = [x[2][0] - x[0][0], x[2][1] - x[0][1]];
+    let d1 = [x[3][0] - x[1][0], x[3][1] - x[1][1]];
+    let dm = [0.5 * (d0[0] + d1[0]), 0.5 * (d0[1] + d1[1])];
+    let dot = |a: [f64; 2], b: [f64; 2]| a[0] * b[0] + a[1] * b[1];
+    let o = [dot(d0, n), dot(dm, n), dot(d1, n)];
+    let s = [dot(d0, e), dot(dm, e), dot(d1, e)];
+    let mut sig = [0.0; 3];
+    let mut tau = [0.0; 3];
+    if *st.broken {
+        let (kn, kt) = (law.p / h0, law.pt / h0);
+        for k in 0..3 {
+            (sig[k], tau[k]) = broken_point(law, kn, kt, o[k], s[k], &mut st.slip_pl[k]);
+        }
+    } else {
+        let dro = law.dro;
+        let mut failed = 0;
+        for k in 0..3 {
+            let (a, b, d) = intact_point(law, h0, op, dro, o[k], s[k]);
+            sig[k] = a;
+            tau[k] = b;
+            if d > st.damage[k] {
+                st.damage[k] = d.min(1.0);
+            }
+            failed += (d >= 1.0) as u32;
+        }
+        if failed >= 2 {
+            *st.broken = true;
+            st.slip_pl.copy_from_slice(&s);
+        }
+    }
+    // Traction on B at each point: −(σ n + τ e); nodal weights h/6 (end) + h/3 (middle).
+    let t = |k: usize| {
+        [
+            -(sig[k] * n[0] + tau[k] * e[0]),
+            -(sig[k] * n[1] + tau[k] * e[1]),
+        ]
+    };
+    let (t0, tm, t1) = (t(0), t(1), t(2));
+    let (w_end, w_mid) = (h / 6.0, h / 3.0);
+    let fb0 = [w_end * t0[0] + w_mid * tm[0], w_end * t0[1] + w_mid * tm[1]];
+    let fb1 = [w_end * t1[0] + w_mid * tm[0], w_end * t1[1] + w_mid * tm[1]];
+    let mut f = [[-fb0[0], -fb0[1]], [-fb1[0], -fb1[1]], fb0, fb1];
+    if *st.broken && (pressure[0] != 0.0 || pressure[1] != 0.0) {
+        add_pressure_load(&mut f, x, pressure, [o[0].max(0.0), o[2].max(0.0)], e);
+    }
+    f
+}
+
+/// Paper eqs. 16–18 on both faces of a broken joint with end pressures p_i (v0), p_j (v1):
+/// normal nodal forces p_i l/3 + p_j l/6 and p_i l/6 + p_j l/3 pushing the faces apart (l = the
+/// face's current length, normal from its current edge), and the shear (p_i − p_j) δ/4 on each
+/// of the four nodes along e (v0 → v1), δ = the mean mechanical aperture.
+#[inline]
+pub fn add_pressure_load(
+    f: &mut [[f64; 2]; 4],
+    x: &[[f64; 2]; 4],
+    p: [f64; 2],
+    aperture: [f64; 2],
+    e: [f64; 2],
+) {
+    let shear = (p[0] - p[1]) * 0.5 * (aperture[0] + aperture[1]) / 4.0;
+    for (face, sign) in [(0usize, -1.0f64), (2usize, 1.0f64)] {
+        let t = [x[face + 1][0] - x[face][0], x[face + 1][1] - x[face][1]];
+        // Unnormalised normal times length: (t_y, −t_x) = n l.
+        let nl = [t[1], -t[0]];
+        let f0 = p[0] / 3.0 + p[1] / 6.0;
+        let f1 = p[0] / 6.0 + p[1] / 3.0;
+        f[face][0] += sign * nl[0] * f0 + shear * e[0];
+        f[face][1] += sign * nl[1] * f0 + shear * e[1];
+        f[face + 1][0] += sign * nl[0] * f1 + shear * e[0];
+        f[face + 1][1] += sign * nl[1] * f1 + shear * e[1];
+    }
+}

@@ -1,0 +1,106 @@
+//! VTU + PVD output of the solid (DESIGN §10): triangles with displacement, velocity, stress,
+//! principal stresses and directions; joints as line cells with damage, opening, slip, pressure
+//! and the broken flag.
+
+use crate::joint::end_separation;
+use crate::solver::SolidSolver;
+use crate::triangle::principal;
+use fdem_scene::vtu::{write_vtu, Cells, Field, Pvd};
+use fdem_scene::Result;
+use std::path::{Path, PathBuf};
+
+/// A time series in one folder: `solid_NNNNN.vtu`, `joints_NNNNN.vtu`, `solid.pvd`.
+pub struct Writer {
+    dir: PathBuf,
+    pvd: Pvd,
+    count: usize,
+}
+
+impl Writer {
+    pub fn new(dir: &Path) -> Result<Writer> {
+        std::fs::create_dir_all(dir).map_err(|e| fdem_scene::Error::io(dir, e))?;
+        Ok(Writer {
+            dir: dir.to_path_buf(),
+            pvd: Pvd::default(),
+            count: 0,
+        })
+    }
+
+    /// Writes the current state; returns the files written.
+    pub fn write(&mut self, s: &SolidSolver) -> Result<Vec<PathBuf>> {
+        let k = self.count;
+        self.count += 1;
+        let tri_name = format!("solid_{k:05}.vtu");
+        let joint_name = format!("joints_{k:05}.vtu");
+        let disp = s.displacement();
+        let stress = s.element_stress();
+        let mut flat = Vec::with_capacity(3 * stress.len());
+        let (mut s1, mut s2) = (
+            Vec::with_capacity(stress.len()),
+            Vec::with_capacity(stress.len()),
+        );
+        let (mut d1, mut d2) = (
+            Vec::with_capacity(stress.len()),
+            Vec::with_capacity(stress.len()),
+        );
+        for st in &stress {
+            flat.extend_from_slice(st);
+            let (a, b, th) = principal(st);
+            s1.push(a);
+            s2.push(b);
+            d1.push([th.cos(), th.sin()]);
+            d2.push([-th.sin(), th.cos()]);
+        }
+        let tri_path = self.dir.join(&tri_name);
+        write_vtu(
+            &tri_path,
+            &s.x,
+            Cells::Triangles(&s.triangles.nodes),
+            &[
+                Field::vector("displacement", &disp),
+                Field::vector("velocity", &s.v),
+            ],
+            &[
+                Field::components("stress", 3, flat),
+                Field::scalar("s1", &s1),
+                Field::scalar("s2", &s2),
+                Field::vector("dir1", &d1),
+                Field::vector("dir2", &d2),
+            ],
+        )?;
+        let j = &s.joints;
+        let lines: Vec<[u32; 2]> = j.nodes.iter().map(|n| [n[0], n[1]]).collect();
+        let mut damage = Vec::with_capacity(j.len());
+        let mut broken = Vec::with_capacity(j.len());
+        let mut opening = Vec::with_capacity(j.len());
+        let mut slip = Vec::with_capacity(j.len());
+        let mut pressure = Vec::with_capacity(j.len());
+        for i in 0..j.len() {
+            damage.push(j.damage[i].iter().cloned().fold(0.0, f64::max));
+            broken.push(j.broken[i] as u8 as f64);
+            let (o, sl) = end_separation(&j.nodes[i].map(|q| s.x[q as usize]));
+            opening.push(0.5 * (o[0] + o[1]));
+            slip.push(0.5 * (sl[0] + sl[1]));
+            pressure.push(0.5 * (j.pressure[i][0] + j.pressure[i][1]));
+        }
+        let joint_path = self.dir.join(&joint_name);
+        write_vtu(
+            &joint_path,
+            &s.x,
+            Cells::Lines(&lines),
+            &[],
+            &[
+                Field::scalar("damage", &damage),
+                Field::scalar("broken", &broken),
+                Field::scalar("opening", &opening),
+                Field::scalar("slip", &slip),
+                Field::scalar("pressure", &pressure),
+            ],
+        )?;
+        self.pvd.push(s.time(), 0, tri_name);
+        self.pvd.push(s.time(), 1, joint_name);
+        let pvd_path = self.dir.join("solid.pvd");
+        self.pvd.write(&pvd_path)?;
+        Ok(vec![tri_path, joint_path, pvd_path])
+    }
+}

@@ -1,0 +1,816 @@
+//! The FDEM solid solver: explicit central differences with mass-proportional damping
+//! (paper eqs. 1–2): v ← v + Δt (f/m − ξ v), x ← x + Δt v, with f = internal (triangles,
+//! joints) + external (boundary, fluid) nodal forces.
+//!
+//! One step is three passes, each parallel over fixed-size chunks (rayon): (1) every triangle
+//! and every joint writes its nodal forces into its own slots; (2) every node gathers its slots
+//! in a fixed order, adds its external load and is integrated. No floating-point value is ever
+//! accumulated by two threads, and every reduction (kinetic energy, residual) sums fixed chunks
+//! in a fixed order, so results are bit-identical for any thread count. A step allocates nothing.
+
+use crate::boundary::{Boundary, FIX_X, FIX_Y};
+use crate::gather::Gather;
+use crate::joint::{end_separation, frame, JointLaw};
+use crate::joint_element::{joint_forces, JointElements, JointState};
+use crate::material::Elastic;
+use crate::timestep::{critical_step, CriticalStep};
+use crate::triangle::{self, TriangleLaw, Triangles};
+use fdem_scene::network::EdgeKind;
+use fdem_scene::scene::{ContactMode, InSituInit, TimeStep};
+use fdem_scene::{Error, Model, Result};
+use rayon::prelude::*;
+
+const TRI_CHUNK: usize = 1024;
+const JOINT_CHUNK: usize = 1024;
+const NODE_CHUNK: usize = 2048;
+
+/// Apertures and lengths of every hydraulic edge: the solid → fluid half of the coupling
+/// interface (DESIGN §7). Index = network edge id.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Apertures {
+    /// Mechanical aperture max(opening, 0) at the edge's first / second node, m (0 for unbroken
+    /// joints; the well's aperture for well edges).
+    pub start: Vec<f64>,
+    pub end: Vec<f64>,
+    /// Current length, m (joint midline; initial length for well edges).
+    pub length: Vec<f64>,
+    /// Broken (flowing) edge: broken joints and all well edges.
+    pub broken: Vec<bool>,
+}
+
+/// A copy of the evolving state, for checkpoints of implicit coupling.
+#[derive(Debug, Clone)]
+pub struct Snapshot {
+    x: Vec<[f64; 2]>,
+    v: Vec<[f64; 2]>,
+    broken: Vec<bool>,
+    damage: Vec<[f64; 3]>,
+    slip_pl: Vec<[f64; 3]>,
+    time: f64,
+    steps: u64,
+}
+
+/// Per-chunk sums of the node pass: [kinetic energy, |residual|² on free dofs, force scale²
+/// (|f_ext|² + Σ |element slot force|²), non-finite flag].
+type Partial = [f64; 4];
+
+/// The solid solver of one scene.
+pub struct SolidSolver {
+    pub material: Elastic,
+    pub triangle_law: TriangleLaw,
+    pub joint_law: JointLaw,
+    pub triangles: Triangles,
+    pub joints: JointElements,
+    /// Current node positions, m.
+    pub x: Vec<[f64; 2]>,
+    /// Node velocities (at the half step), m/s.
+    pub v: Vec<[f64; 2]>,
+    /// Reference positions of the displacement output (initial, or after in-situ relaxation), m.
+    pub x_ref: Vec<[f64; 2]>,
+    /// Lumped masses, kg per unit thickness.
+    pub mass: Vec<f64>,
+    pub boundary: Boundary,
+    /// Velocity of the fixed components, m/s (0 unless prescribed with [`Self::prescribe_velocity`]).
+    pub fixed_velocity: Vec<[f64; 2]>,
+    follow: Vec<[f64; 2]>,
+    slot_force: Vec<[f64; 2]>,
+    gather: Gather,
+    tri_flags: Vec<u8>,
+    partials: Vec<Partial>,
+    /// Fluid pressure at each network node, Pa.
+    pressure: Vec<f64>,
+    /// Network node of each joint end (v0, v1).
+    joint_net: Vec<[u32; 2]>,
+    /// Aperture of each well edge (network edges after the joints), m.
+    well_aperture: Vec<f64>,
+    well_length: Vec<f64>,
+    /// Mass-proportional damping ξ, 1/s.
+    pub damping: f64,
+    dt: f64,
+    critical: CriticalStep,
+    time: f64,
+    steps: u64,
+    last: Partial,
+    monitor: Monitor,
+    pool: Option<rayon::ThreadPool>,
+    /// Non-fatal notes about the scene (printed by the executable).
+    pub warnings: Vec<String>,
+}
+
+/// Divergence detection: kinetic energy growing by more than 10× per check window, five windows
+/// in a row, is an instability (a physical transient grows polynomially, not exponentially).
+#[derive(Debug, Clone, Default)]
+struct Monitor {
+    last_ke: f64,
+    growth_windows: u32,
+}
+
+const MONITOR_EVERY: u64 = 200;
+
+impl SolidSolver {
+    /// Builds the solver of a model's `[solid]`, `[joints]`, `[[boundary]]`, `[insitu]` and
+    /// `[contact]` sections. In-situ relaxation (`insitu.init = "relax"`) runs here.
+    pub fn new(model: &Model) -> Result<SolidSolver> {
+        let scene = &model.scene.scene;
+        let solid = scene.solid.as_ref().ok_or_else(|| {
+            model
+                .scene
+                .error("solid", "the solid solver needs a [solid] section")
+        })?;
+        let material = Elastic::from_scene(solid);
+        let disc = &model.disc;
+        let x0 = disc.nodes.clone();
+        let triangles = Triangles::new(&disc.triangles, &x0).map_err(|t| {
+            Error::Other(format!(
+                "{}: triangle {t} is inverted or degenerate (zero area)",
+                model.scene.path.display()
+            ))
+        })?;
+        let mut mass = vec![0.0; x0.len()];
+        for (t, n) in triangles.nodes.iter().enumerate() {
+            for &k in n {
+                mass[k as usize] += material.density * triangles.area[t] / 3.0;
+            }
+        }
+        let mut warnings = vec![];
+        let contact = match scene.contact.mode {
+            ContactMode::None => false,
+            ContactMode::Joints => true,
+            ContactMode::Full => {
+                warnings.push(
+                    "contact.mode = \"full\" is not implemented in fdem-solid yet: broken joints act as in mode \"joints\" (penalty and residual friction in compression)".into(),
+                );
+                true
+            }
+        };
+        let joint_law = match &scene.joints {
+            Some(j) => JointLaw::new(j, material.young, contact),
+            None => JointLaw::contact_only(
+                material.young,
+                scene.contact.penalty.max(1e-12),
+                scene.contact.friction_angle,
+                contact,
+            ),
+        };
+
+        let nj = disc.joints.len();
+        let mut joints = JointElements {
+            nodes: disc.joints.nodes.clone(),
+            pressure: vec![[0.0; 2]; nj],
+            broken: disc.joints.fracture.iter().map(|f| f.is_some()).collect(),
+            damage: vec![[0.0; 3]; nj],
+            slip_pl: vec![[0.0; 3]; nj],
+            ..Default::default()
+        };
+        for n in &joints.nodes {
+            let (a, b) = (x0[n[0] as usize], x0[n[1] as usize]);
+            let h = (b[0] - a[0]).hypot(b[1] - a[1]);
+            joints.h0.push(h);
+            joints.op.push(joint_law.peak_opening(h));
+        }
+        for j in 0..nj {
+            if joints.broken[j] {
+                joints.damage[j] = [1.0; 3];
+            }
+        }
+
+        let mut net_of_vertex = vec![u32::MAX; model.mesh.points.len()];
+        for (i, &v) in model.network.node_vertex.iter().enumerate() {
+            net_of_vertex[v as usize] = i as u32;
+        }
+        let joint_net: Vec<[u32; 2]> = disc
+            .joints
+            .vertices
+            .iter()
+            .map(|v| v.map(|k| net_of_vertex[k as usize]))
+            .collect();
+        let mut well_aperture = vec![];
+        let mut well_length = vec![];
+        for (e, kind) in model.network.edge_kind.iter().enumerate() {
+            if let EdgeKind::Well { well } = kind {
+                well_aperture.push(scene.wells[*well as usize].aperture);
+                well_length.push(model.network.edge_length[e]);
+            }
+        }
+
+        let insitu = scene.insitu.as_ref().map(|s| [s.sxx, s.syy, s.sxy]);
+        let mut triangles = triangles;
+        if let (Some(s), Some(i)) = (insitu, scene.insitu.as_ref()) {
+            if i.init == InSituInit::Prestress {
+                triangles.prestress.iter_mut().for_each(|p| *p = s);
+            }
+        }
+        let boundary = Boundary::build(model, insitu)?;
+
+        let slot_nodes = triangles
+            .nodes
+            .iter()
+            .flatten()
+            .chain(joints.nodes.iter().flatten())
+            .copied();
+        let gather = Gather::new(x0.len(), slot_nodes);
+        let n_slots = 3 * triangles.len() + 4 * joints.len();
+
+        // Element viscosity: damping ratio `viscous` at the highest frequency, η = ζ·2(λ+2μ)/ω_max.
+        // Joints whose penalty can act: intact ones, and broken ones when contact is on.
+        let stiff: Vec<[u32; 4]> = (0..nj)
+            .filter(|&j| !joints.broken[j] || joint_law.contact)
+            .map(|j| joints.nodes[j])
+            .collect();
+        let zeta = solid.viscous;
+        let critical = critical_step(
+            &material,
+            &triangles,
+            &mass,
+            &stiff,
+            &x0,
+            Some(&joint_law),
+            zeta,
+        );
+        let viscosity = if zeta > 0.0 {
+            zeta * 2.0 * material.p_modulus() / critical.omega_max
+        } else {
+            0.0
+        };
+        let triangle_law = TriangleLaw::new(&material, viscosity);
+
+        let dt = match solid.dt {
+            TimeStep::Auto(_) => solid.dt_safety * critical.dt,
+            TimeStep::Fixed(dt) => {
+                if dt > critical.dt {
+                    return Err(model.scene.error(
+                        "solid.dt",
+                        format!(
+                            "dt = {dt:e} s exceeds the critical time step {:e} s estimated from the element sizes, E = {:e} Pa, ρ = {} kg/m³ and the joint penalty (limiting node {}); the explicit scheme would diverge. Use dt = \"auto\" or dt ≤ {:e} s",
+                            critical.dt, material.young, material.density, critical.node, critical.dt
+                        ),
+                    ));
+                }
+                dt
+            }
+        };
+        if solid.damping * dt >= 1.0 {
+            return Err(model.scene.error(
+                "solid.damping",
+                format!("ξ·Δt = {} ≥ 1: the damping is too strong for the time step {dt:e} s; lower solid.damping below {:e} 1/s", solid.damping * dt, 1.0 / dt),
+            ));
+        }
+
+        let n = x0.len();
+        let mut s = SolidSolver {
+            material,
+            triangle_law,
+            joint_law,
+            tri_flags: vec![0; triangles.len().div_ceil(TRI_CHUNK)],
+            triangles,
+            joints,
+            v: vec![[0.0; 2]; n],
+            x_ref: x0.clone(),
+            x: x0,
+            mass,
+            boundary,
+            fixed_velocity: vec![[0.0; 2]; n],
+            follow: vec![[0.0; 2]; n],
+            slot_force: vec![[0.0; 2]; n_slots],
+            gather,
+            partials: vec![[0.0; 4]; n.div_ceil(NODE_CHUNK)],
+            pressure: vec![0.0; model.network.n_nodes()],
+            joint_net,
+            well_aperture,
+            well_length,
+            damping: solid.damping,
+            dt,
+            critical,
+            time: 0.0,
+            steps: 0,
+            last: [0.0; 4],
+            monitor: Monitor::default(),
+            pool: None,
+            warnings,
+        };
+
+        // Solid-only runs: the preset fractures' prescribed pressures.
+        if scene.fluid.is_none() && scene.fractures.iter().any(|f| f.pressure != 0.0) {
+            for (i, f) in scene.fractures.iter().enumerate() {
+                if !f.pressure.is_finite() {
+                    return Err(model.scene.error(
+                        &format!("fractures[{i}].pressure"),
+                        format!("must be finite, got {}", f.pressure),
+                    ));
+                }
+            }
+            let mut p = vec![0.0; model.network.n_nodes()];
+            for (j, f) in disc.joints.fracture.iter().enumerate() {
+                if let Some(f) = f {
+                    for &k in &s.joint_net[j] {
+                        p[k as usize] = scene.fractures[*f as usize].pressure;
+                    }
+                }
+            }
+            s.set_pressure(&p)?;
+        }
+
+        if let Some(i) = scene
+            .insitu
+            .as_ref()
+            .filter(|i| i.init == InSituInit::Relax)
+        {
+            let _ = i;
+            let extent = scene.domain.width.max(scene.domain.height);
+            let cs = (s.material.mu / s.material.density).sqrt();
+            let omega1 = std::f64::consts::PI * cs / (2.0 * extent);
+            let saved = s.damping;
+            s.damping = (2.0 * omega1).min(0.5 / s.dt);
+            let max_steps = (40.0 * extent / (cs * s.dt)).ceil() as u64;
+            s.relax(1e-6, max_steps)?;
+            s.damping = saved;
+            s.v.iter_mut().for_each(|v| *v = [0.0; 2]);
+            s.x_ref = s.x.clone();
+            s.time = 0.0;
+            s.steps = 0;
+        }
+        Ok(s)
+    }
+
+    /// Runs the steps inside a local pool of `threads` threads (0 = the global rayon pool).
+    pub fn set_threads(&mut self, threads: usize) -> Result<()> {
+        self.pool = if threads == 0 {
+            None
+        } else {
+            Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .map_err(|e| {
+                        Error::Other(format!("cannot start {threads} solver threads: {e}"))
+                    })?,
+            )
+        };
+        Ok(())
+    }
+
+    /// Time step Δt, s.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+    /// The critical-step estimate.
+    pub fn critical_step(&self) -> CriticalStep {
+        self.critical
+    }
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+    pub fn n_nodes(&self) -> usize {
+        self.x.len()
+    }
+
+    /// Sets the fluid pressure at every hydraulic node (network order), Pa. It loads the faces of
+    /// broken joints (paper eqs. 16–18) and pressurised hole walls from the next step on.
+    pub fn set_pressure(&mut self, p: &[f64]) -> Result<()> {
+        if p.len() != self.pressure.len() {
+            return Err(Error::Other(format!(
+                "pressure array has {} values but the network has {} nodes",
+                p.len(),
+                self.pressure.len()
+            )));
+        }
+        if let Some(i) = p.iter().position(|v| !v.is_finite()) {
+            return Err(Error::Other(format!(
+                "pressure at network node {i} is not finite ({})",
+                p[i]
+            )));
+        }
+        self.pressure.copy_from_slice(p);
+        for (j, net) in self.joint_net.iter().enumerate() {
+            self.joints.pressure[j] = net.map(|k| if k == u32::MAX { 0.0 } else { p[k as usize] });
+        }
+        Ok(())
+    }
+
+    /// Pressure at every network node, Pa.
+    pub fn pressure(&self) -> &[f64] {
+        &self.pressure
+    }
+
+    /// Sets a uniform pressure on every preset-fracture joint end (solid-only runs), Pa.
+    pub fn set_fracture_pressure(&mut self, model: &Model, p: f64) -> Result<()> {
+        let mut q = self.pressure.clone();
+        for (j, f) in model.disc.joints.fracture.iter().enumerate() {
+            if f.is_some() {
+                for &k in &self.joint_net[j] {
+                    q[k as usize] = p;
+                }
+            }
+        }
+        self.set_pressure(&q)
+    }
+
+    /// Fixes the components `mask` ([`FIX_X`] | [`FIX_Y`]) of `nodes` and moves them at
+    /// velocity `vel` (m/s): displacement-controlled loading.
+    pub fn prescribe_velocity(&mut self, nodes: &[u32], mask: u8, vel: [f64; 2]) {
+        for &n in nodes {
+            let n = n as usize;
+            self.boundary.fixed[n] |= mask;
+            for k in 0..2 {
+                if mask & (1 << k) != 0 {
+                    self.fixed_velocity[n][k] = vel[k];
+                }
+            }
+        }
+    }
+
+    /// One step of Δt.
+    pub fn step(&mut self) -> Result<()> {
+        self.advance(1)
+    }
+
+    /// `n` steps. Stops with an error naming the cure on NaN, element inversion or exponential
+    /// energy growth.
+    pub fn advance(&mut self, n: u64) -> Result<()> {
+        let pool = self.pool.take();
+        let out = match &pool {
+            Some(p) => p.install(|| self.advance_inner(n)),
+            None => self.advance_inner(n),
+        };
+        self.pool = pool;
+        out
+    }
+
+    fn advance_inner(&mut self, n: u64) -> Result<()> {
+        for _ in 0..n {
+            self.step_once();
+            self.check()?;
+        }
+        Ok(())
+    }
+
+    /// Dynamic relaxation: steps until [`Self::residual_ratio`] is below `tol` (two checks in a
+    /// row, every 50 steps) or `max_steps` is reached.
+    /// Returns the steps taken and the final residual ratio.
+    pub fn relax(&mut self, tol: f64, max_steps: u64) -> Result<(u64, f64)> {
+        let mut taken = 0;
+        let mut below = 0;
+        let mut ratio = f64::INFINITY;
+        while taken < max_steps {
+            let k = 50.min(max_steps - taken);
+            self.advance(k)?;
+            taken += k;
+            ratio = self.residual_ratio();
+            below = if ratio < tol { below + 1 } else { 0 };
+            if below >= 2 {
+                break;
+            }
+        }
+        Ok((taken, ratio))
+    }
+
+    /// |unbalanced force on free components| / force scale after the last step, where the scale
+    /// is √(|f_ext|² + Σ |element nodal force|²) (the forces that must balance).
+    pub fn residual_ratio(&self) -> f64 {
+        let (r, e) = (self.last[1].sqrt(), self.last[2].sqrt());
+        if e > 0.0 {
+            r / e
+        } else {
+            r
+        }
+    }
+
+    /// Kinetic energy ½ m v² after the last step (half-step velocities), J per unit thickness.
+    pub fn kinetic_energy(&self) -> f64 {
+        self.last[0]
+    }
+
+    fn check(&mut self) -> Result<()> {
+        let inverted = self.tri_flags.iter().any(|&f| f != 0);
+        if self.last[3] != 0.0 || inverted {
+            let what = if inverted {
+                "a triangle inverted (det F ≤ 0)"
+            } else {
+                "non-finite positions or velocities"
+            };
+            return Err(Error::Other(format!(
+                "solid diverged at step {} (t = {:e} s): {what}. Cures: a smaller solid.dt (now {:e} s, critical estimate {:e} s), more solid.damping or solid.viscous, or a smaller load step",
+                self.steps, self.time, self.dt, self.critical.dt
+            )));
+        }
+        if self.steps % MONITOR_EVERY == 0 {
+            let ke = self.last[0];
+            if self.monitor.last_ke > 0.0 && ke > 10.0 * self.monitor.last_ke {
+                self.monitor.growth_windows += 1;
+            } else {
+                self.monitor.growth_windows = 0;
+            }
+            self.monitor.last_ke = ke;
+            if self.monitor.growth_windows >= 5 {
+                return Err(Error::Other(format!(
+                    "solid diverged at step {} (t = {:e} s): kinetic energy grew by more than 10× per {MONITOR_EVERY} steps for {} windows in a row ({ke:e} J). Cures: a smaller solid.dt (now {:e} s, critical estimate {:e} s) or more solid.damping",
+                    self.steps, self.time, MONITOR_EVERY * 5, self.dt, self.critical.dt
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// One explicit step (no checks).
+    fn step_once(&mut self) {
+        // External follower loads (pressurised boundaries): small, serial.
+        for &i in &self.boundary.touched {
+            self.follow[i as usize] = [0.0; 2];
+        }
+        self.boundary
+            .add_pressure_loads(&self.x, &self.pressure, &mut self.follow);
+
+        let nt = self.triangles.len();
+        let (tri_slots, joint_slots) = self.slot_force.split_at_mut(3 * nt);
+        let x = &self.x;
+        let v = &self.v;
+        let tri = &self.triangles;
+        let law = &self.triangle_law;
+        let flags = &mut self.tri_flags;
+        let joints = &mut self.joints;
+        let jlaw = &self.joint_law;
+        rayon::join(
+            || {
+                if law.viscosity > 0.0 {
+                    triangle_pass::<true>(tri, law, x, v, tri_slots, flags)
+                } else {
+                    triangle_pass::<false>(tri, law, x, v, tri_slots, flags)
+                }
+            },
+            || joint_pass(joints, jlaw, x, joint_slots),
+        );
+        self.node_pass();
+        self.time += self.dt;
+        self.steps += 1;
+    }
+
+    fn node_pass(&mut self) {
+        let (dt, xi) = (self.dt, self.damping);
+        let slots = &self.slot_force;
+        let gather = &self.gather;
+        let mass = &self.mass;
+        let dead = &self.boundary.dead;
+        let follow = &self.follow;
+        let fixed = &self.boundary.fixed;
+        let fv = &self.fixed_velocity;
+        self.x
+            .par_chunks_mut(NODE_CHUNK)
+            .zip(self.v.par_chunks_mut(NODE_CHUNK))
+            .zip(self.partials.par_iter_mut())
+            .enumerate()
+            .for_each(|(c, ((xc, vc), part))| {
+                let mut acc = [0.0f64; 4];
+                for k in 0..xc.len() {
+                    let i = c * NODE_CHUNK + k;
+                    let ext = [dead[i][0] + follow[i][0], dead[i][1] + follow[i][1]];
+                    let mut f = ext;
+                    let mut scale = 0.0;
+                    for &s in gather.of(i) {
+                        let g = slots[s as usize];
+                        f[0] += g[0];
+                        f[1] += g[1];
+                        scale += g[0] * g[0] + g[1] * g[1];
+                    }
+                    let m = mass[i];
+                    let fx = fixed[i];
+                    let mut vi = vc[k];
+                    for d in 0..2 {
+                        if fx & (1 << d) != 0 {
+                            vi[d] = fv[i][d];
+                        } else {
+                            vi[d] += dt * (f[d] / m - xi * vi[d]);
+                            acc[1] += f[d] * f[d];
+                        }
+                    }
+                    vc[k] = vi;
+                    xc[k][0] += dt * vi[0];
+                    xc[k][1] += dt * vi[1];
+                    acc[0] += 0.5 * m * (vi[0] * vi[0] + vi[1] * vi[1]);
+                    acc[2] += ext[0] * ext[0] + ext[1] * ext[1] + scale;
+                    if !(xc[k][0].is_finite() && xc[k][1].is_finite()) {
+                        acc[3] = 1.0;
+                    }
+                }
+                *part = acc;
+            });
+        let mut total = [0.0; 4];
+        for p in &self.partials {
+            for k in 0..4 {
+                total[k] += p[k];
+            }
+        }
+        self.last = total;
+    }
+
+    /// Apertures, lengths and broken flags of every hydraulic edge, written into `out`
+    /// (resized on first use).
+    pub fn apertures_into(&self, out: &mut Apertures) {
+        let nj = self.joints.len();
+        let ne = nj + self.well_aperture.len();
+        out.start.resize(ne, 0.0);
+        out.end.resize(ne, 0.0);
+        out.length.resize(ne, 0.0);
+        out.broken.resize(ne, false);
+        for j in 0..nj {
+            let p = self.joints.nodes[j].map(|k| self.x[k as usize]);
+            let (_, _, h) = frame(&p);
+            let broken = self.joints.broken[j];
+            let (o, _) = end_separation(&p);
+            out.start[j] = if broken { o[0].max(0.0) } else { 0.0 };
+            out.end[j] = if broken { o[1].max(0.0) } else { 0.0 };
+            out.length[j] = h;
+            out.broken[j] = broken;
+        }
+        for (w, (&a, &l)) in self.well_aperture.iter().zip(&self.well_length).enumerate() {
+            out.start[nj + w] = a;
+            out.end[nj + w] = a;
+            out.length[nj + w] = l;
+            out.broken[nj + w] = true;
+        }
+    }
+
+    /// Apertures of every hydraulic edge (allocating; see [`Self::apertures_into`]).
+    pub fn apertures(&self) -> Apertures {
+        let mut a = Apertures::default();
+        self.apertures_into(&mut a);
+        a
+    }
+
+    /// Cauchy stress [σxx, σyy, σxy] of every triangle, Pa (tension positive).
+    pub fn element_stress(&self) -> Vec<[f64; 3]> {
+        let t = &self.triangles;
+        (0..t.len())
+            .into_par_iter()
+            .map(|i| {
+                let p = t.nodes[i].map(|k| self.x[k as usize]);
+                let f = triangle::deformation_gradient(&t.inv[i], &p);
+                triangle::cauchy(&f, &triangle::pk2(&self.triangle_law, &f, &t.prestress[i]))
+            })
+            .collect()
+    }
+
+    /// Triangle centroids in the reference configuration, m.
+    pub fn centroids(&self) -> Vec<[f64; 2]> {
+        self.triangles
+            .nodes
+            .iter()
+            .map(|n| {
+                let p = n.map(|k| self.x_ref[k as usize]);
+                [
+                    (p[0][0] + p[1][0] + p[2][0]) / 3.0,
+                    (p[0][1] + p[1][1] + p[2][1]) / 3.0,
+                ]
+            })
+            .collect()
+    }
+
+    /// Displacement of every node from the reference positions, m.
+    pub fn displacement(&self) -> Vec<[f64; 2]> {
+        self.x
+            .iter()
+            .zip(&self.x_ref)
+            .map(|(x, r)| [x[0] - r[0], x[1] - r[1]])
+            .collect()
+    }
+
+    /// Elastic strain energy of the triangles (without the prestress part), J per unit thickness.
+    pub fn strain_energy(&self) -> f64 {
+        let t = &self.triangles;
+        let parts: Vec<f64> = t
+            .nodes
+            .par_chunks(TRI_CHUNK)
+            .enumerate()
+            .map(|(c, ch)| {
+                let mut s = 0.0;
+                for (k, n) in ch.iter().enumerate() {
+                    let i = c * TRI_CHUNK + k;
+                    let p = n.map(|q| self.x[q as usize]);
+                    s += t.area[i]
+                        * triangle::energy_density(
+                            &self.triangle_law,
+                            &triangle::deformation_gradient(&t.inv[i], &p),
+                        );
+                }
+                s
+            })
+            .collect();
+        parts.iter().sum()
+    }
+
+    /// Total force of the slots acting on `nodes` (internal forces: triangles + joints), N. With
+    /// the nodes fixed this is minus the reaction the supports provide.
+    pub fn internal_force_on(&self, nodes: &[u32]) -> [f64; 2] {
+        let mut f = [0.0; 2];
+        for &n in nodes {
+            for &s in self.gather.of(n as usize) {
+                f[0] += self.slot_force[s as usize][0];
+                f[1] += self.slot_force[s as usize][1];
+            }
+        }
+        f
+    }
+
+    /// Number of broken joints.
+    pub fn n_broken(&self) -> usize {
+        self.joints.broken.iter().filter(|&&b| b).count()
+    }
+
+    /// Saves the evolving state.
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            x: self.x.clone(),
+            v: self.v.clone(),
+            broken: self.joints.broken.clone(),
+            damage: self.joints.damage.clone(),
+            slip_pl: self.joints.slip_pl.clone(),
+            time: self.time,
+            steps: self.steps,
+        }
+    }
+
+    /// Restores a state saved by [`Self::snapshot`] of this solver.
+    pub fn restore(&mut self, s: &Snapshot) {
+        self.x.copy_from_slice(&s.x);
+        self.v.copy_from_slice(&s.v);
+        self.joints.broken.copy_from_slice(&s.broken);
+        self.joints.damage.copy_from_slice(&s.damage);
+        self.joints.slip_pl.copy_from_slice(&s.slip_pl);
+        self.time = s.time;
+        self.steps = s.steps;
+    }
+
+    /// Fixed components of each node ([`FIX_X`], [`FIX_Y`] bits).
+    pub fn fixed(&self) -> &[u8] {
+        &self.boundary.fixed
+    }
+}
+
+/// Both fixed-component bits.
+pub const FIX_XY: u8 = FIX_X | FIX_Y;
+
+fn triangle_pass<const VISCOUS: bool>(
+    tri: &Triangles,
+    law: &TriangleLaw,
+    x: &[[f64; 2]],
+    v: &[[f64; 2]],
+    out: &mut [[f64; 2]],
+    flags: &mut [u8],
+) {
+    out.par_chunks_mut(3 * TRI_CHUNK)
+        .zip(flags.par_iter_mut())
+        .enumerate()
+        .for_each(|(c, (out, flag))| {
+            let mut bad = 0u8;
+            for k in 0..out.len() / 3 {
+                let t = c * TRI_CHUNK + k;
+                let n = tri.nodes[t];
+                let p = [x[n[0] as usize], x[n[1] as usize], x[n[2] as usize]];
+                let vel = if VISCOUS {
+                    [v[n[0] as usize], v[n[1] as usize], v[n[2] as usize]]
+                } else {
+                    [[0.0; 2]; 3]
+                };
+                let (f, j) = triangle::forces::<VISCOUS>(
+                    law,
+                    &tri.inv[t],
+                    tri.area[t],
+                    &tri.prestress[t],
+                    &p,
+                    &vel,
+                );
+                bad |= (j <= 0.0) as u8;
+                out[3 * k] = f[0];
+                out[3 * k + 1] = f[1];
+                out[3 * k + 2] = f[2];
+            }
+            *flag = bad;
+        });
+}
+
+fn joint_pass(j: &mut JointElements, law: &JointLaw, x: &[[f64; 2]], out: &mut [[f64; 2]]) {
+    let (nodes, h0, op, pressure) = (&j.nodes, &j.h0, &j.op, &j.pressure);
+    out.par_chunks_mut(4 * JOINT_CHUNK)
+        .zip(j.broken.par_chunks_mut(JOINT_CHUNK))
+        .zip(j.damage.par_chunks_mut(JOINT_CHUNK))
+        .zip(j.slip_pl.par_chunks_mut(JOINT_CHUNK))
+        .enumerate()
+        .for_each(|(c, (((out, broken), damage), slip))| {
+            for k in 0..broken.len() {
+                let i = c * JOINT_CHUNK + k;
+                let n = nodes[i];
+                let p = n.map(|q| x[q as usize]);
+                let st = JointState {
+                    broken: &mut broken[k],
+                    damage: &mut damage[k],
+                    slip_pl: &mut slip[k],
+                };
+                let f = joint_forces(law, h0[i], op[i], pressure[i], &p, st);
+                out[4 * k..4 * k + 4].copy_from_slice(&f);
+            }
+        });
+}
