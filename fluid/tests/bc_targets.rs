@@ -109,3 +109,54 @@ pressure = 1.0e6
         s.pressure()
     );
 }
+
+/// A well pressure step (`start` > 0): nothing flows before it, the window containing it is cut
+/// there, and afterwards the well fills to the step pressure. (Implicit: the 1 mm well's
+/// explicit critical step is 3e-8 s, and the explicit scheme refuses the 5.3 million
+/// sub-steps it would need.)
+#[test]
+fn well_pressure_step() {
+    let m = model(
+        r#"
+[domain]
+width = 1.0
+height = 1.0
+[mesh]
+size = 0.1
+[[wells]]
+points = [[0.1, 0.3], [0.9, 0.3]]
+aperture = 1e-3
+[fluid]
+bulk_modulus = 2.0e9
+viscosity = 1.0e-3
+initial_aperture = 1e-5
+initial_saturation = 1.0
+scheme = "implicit"
+dt = 1e-3
+[[injection]]
+well = 0
+point = [0.1, 0.3]
+pressure = 2.0e6
+start = 0.0125
+"#,
+    );
+    let mut s = FluidSolver::new(&m).unwrap();
+    let ap = rigid_apertures(&m);
+    s.set_apertures(&ap.start, &ap.end, &ap.length, &ap.broken)
+        .unwrap();
+    s.advance(0.0, 0.01).unwrap();
+    assert!(
+        s.pressure().iter().all(|&p| p == 0.0),
+        "before the step: {:?}",
+        s.pressure()
+    );
+    s.advance(0.01, 0.02).unwrap(); // contains the step at 0.0125 s
+    s.advance(0.02, 0.1).unwrap();
+    assert!(
+        s.pressure()
+            .iter()
+            .all(|&p| (p - 2.0e6).abs() <= 1e-6 * 2.0e6),
+        "{:?}",
+        s.pressure()
+    );
+}
