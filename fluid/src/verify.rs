@@ -283,37 +283,39 @@ pub fn flow1d(opts: &CaseOptions) -> Result<Report> {
             }
         }
     }
-    // Error falls with h, per scheme and time; the observed order is reported as a metric row.
+    // Error falls with h, per scheme and time; the observed order (least-squares slope over the
+    // three sizes) is attached as metrics to that series' h = 0.02 m row.
+    let get = |r: &Row, k: &str| r.params.get(k).and_then(|v| v.as_f64());
     for scheme in [FluidScheme::Explicit, FluidScheme::Implicit] {
         for &t in &TIMES {
+            let in_series = |r: &Row| {
+                r.params.get("scheme").and_then(|v| v.as_str()) == Some(scheme_name(scheme))
+                    && get(r, "t") == Some(t)
+                    && get(r, "dt_over_critical") != Some(STIFF_DT_FACTOR)
+            };
             let pts: Vec<(f64, f64)> = rows
                 .iter()
-                .filter(|r| {
-                    r.params["scheme"] == scheme_name(scheme)
-                        && r.params["t"].as_f64() == Some(t)
-                        && r.params["dt_over_critical"].as_f64() != Some(STIFF_DT_FACTOR)
-                })
+                .filter(|r| in_series(r))
                 .map(|r| {
-                    (
-                        r.params["h"].as_f64().unwrap_or(0.0),
-                        r.errors
-                            .as_ref()
-                            .and_then(|e| e["l2_rel"].as_f64())
-                            .unwrap_or(f64::NAN),
-                    )
+                    let e = r
+                        .errors
+                        .as_ref()
+                        .and_then(|e| e.get("l2_rel"))
+                        .and_then(|v| v.as_f64());
+                    (get(r, "h").unwrap_or(0.0), e.unwrap_or(f64::NAN))
                 })
                 .collect();
             let falls = pts.windows(2).all(|w| w[1].1 < w[0].1);
             extra_ok &= falls;
             let order = observed_order(&pts);
-            rows.push(
-                Row::new()
-                    .param("scheme", scheme_name(scheme))
-                    .param("t", t)
-                    .param("quantity", "observed_order")
-                    .metric("order", order)
-                    .metric("error_falls_with_h", falls as u8 as f64),
-            );
+            if let Some(r) = rows
+                .iter_mut()
+                .find(|r| in_series(r) && get(r, "h") == Some(0.02))
+            {
+                *r = std::mem::take(r)
+                    .metric("observed_order", order)
+                    .metric("error_falls_with_h", falls as u8 as f64);
+            }
         }
     }
     let mut report = Report::new("flow1d", rows, extra_ok);
