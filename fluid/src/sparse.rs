@@ -244,7 +244,8 @@ impl SparseSpd {
         }
     }
 
-    /// z = M⁻¹ r.
+    /// z = M⁻¹ r (a free function over the fields, so that it can borrow them apart from r, z).
+    #[allow(clippy::too_many_arguments)]
     fn precondition(
         l_diag: &[f64],
         l_off: &[f64],

@@ -27,6 +27,9 @@ pub const IMPLICIT_DT_FACTOR: f64 = 10.0;
 /// Implicit step of the stability row, as a multiple of the explicit critical step.
 pub const STIFF_DT_FACTOR: f64 = 100.0;
 
+/// A plotted curve: label, palette colour, points.
+type Curve = (String, usize, Vec<(f64, f64)>);
+
 /// Runs per setting; the smallest wall time is reported.
 pub const REPEATS: usize = 3;
 
@@ -183,9 +186,9 @@ pub fn observed_order(points: &[(f64, f64)]) -> f64 {
 pub fn flow1d(opts: &CaseOptions) -> Result<Report> {
     let mut rows = vec![];
     let mut extra_ok = true;
-    let mut profiles: Vec<(String, usize, Vec<(f64, f64)>)> = vec![];
+    let mut profiles: Vec<Curve> = vec![];
     // Error against wall time: one curve per (scheme, step factor, time), one point per h.
-    let mut speed: Vec<(String, usize, Vec<(f64, f64)>)> = vec![];
+    let mut speed: Vec<Curve> = vec![];
     let mut models = vec![];
     for &h in &SIZES {
         models.push(model(&opts.scenes_dir, h)?);
@@ -325,13 +328,7 @@ pub fn flow1d(opts: &CaseOptions) -> Result<Report> {
 
 /// The two PNGs: profiles against the series solution (like the paper's Fig. 13) and error
 /// against wall time.
-fn plots(
-    dir: &Path,
-    profiles: &[(String, usize, Vec<(f64, f64)>)],
-    speed: &[(String, usize, Vec<(f64, f64)>)],
-    l: f64,
-    d: f64,
-) -> Result<Vec<String>> {
+fn plots(dir: &Path, profiles: &[Curve], speed: &[Curve], l: f64, d: f64) -> Result<Vec<String>> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let mut files = vec![];
     let mut p = Plot {
