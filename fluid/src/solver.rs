@@ -565,3 +565,9 @@ fn check_network(net: &Network) -> Result<()> {
     }
     Ok(())
 }
+
+// The coupler may run the fluid on its own thread (Jacobi coupling): keep the solver `Send`.
+const _: () = {
+    const fn assert_send<T: Send>() {}
+    assert_send::<FluidSolver>();
+};
