@@ -40,7 +40,7 @@ pub fn bench_cases() -> Vec<Case> {
     vec![Case {
         name: "fluid",
         about:
-            "node-updates/s, explicit vs implicit, on lattice networks of 1k, 10k and 100k edges",
+            "node-updates/s, explicit vs implicit, on lattice and chain networks of 1k, 10k and 100k edges",
         run: bench::fluid,
     }]
 }
