@@ -2,9 +2,9 @@
 //!
 //! Per sync window the coupler calls [`FluidSolver::set_apertures`] with the solid's arrays and
 //! then [`FluidSolver::advance`]; it reads [`FluidSolver::pressure`] (one value per hydraulic
-//! node, Pa, gauge, ≥ 0) back. Inside a window the apertures are constant; the volume change
-//! between windows enters once, at the start of the window, through the −ΔV/V_m terms of paper
-//! eqs. 13–14.
+//! node, Pa, gauge, ≥ 0) back. Inside a window the permeabilities are those of the new
+//! apertures; the volume change since the last window enters through the −ΔV/V_m terms of paper
+//! eqs. 13–14, spread evenly over the window's steps.
 //!
 //! State: one fill value `m` per cell (see [`crate::physics::split_fill`]): m = s for an
 //! unsaturated cell, m = 1 + p/K_w for a saturated one. Cells that join the wet network start at
