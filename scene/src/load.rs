@@ -64,7 +64,13 @@ pub fn parse(path: impl AsRef<Path>, text: String) -> Result<LoadedScene> {
                 path,
                 location,
                 field,
-                message: e.message().trim().lines().map(str::trim).collect::<Vec<_>>().join("; "),
+                message: e
+                    .message()
+                    .trim()
+                    .lines()
+                    .map(str::trim)
+                    .collect::<Vec<_>>()
+                    .join("; "),
             });
         }
     };
@@ -280,6 +286,22 @@ fn validate(l: &LoadedScene) -> Result<()> {
                 format!("must lie in (0, 1], got {}", so.dt_safety),
             );
         }
+        finite2("solid.gravity", so.gravity)?;
+        for (i, iv) in so.initial_velocity.iter().enumerate() {
+            if iv.region.len() < 3 {
+                return err(
+                    &format!("solid.initial_velocity[{i}].region"),
+                    format!(
+                        "a region polygon needs at least 3 points, got {}",
+                        iv.region.len()
+                    ),
+                );
+            }
+            finite2(
+                &format!("solid.initial_velocity[{i}].velocity"),
+                iv.velocity,
+            )?;
+        }
     }
 
     if let Some(j) = &s.joints {
@@ -377,6 +399,14 @@ fn validate(l: &LoadedScene) -> Result<()> {
     }
 
     non_negative("contact.penalty", s.contact.penalty)?;
+    non_negative("contact.shear_penalty", s.contact.shear_penalty)?;
+    non_negative("contact.buffer", s.contact.buffer)?;
+    if s.contact.mode == ContactMode::Full && s.solid.is_none() {
+        return err(
+            "contact.mode",
+            "contact mode \"full\" needs a [solid] section".into(),
+        );
+    }
     if !(0.0..90.0).contains(&s.contact.friction_angle) {
         return err(
             "contact.friction_angle",

@@ -166,6 +166,22 @@ pub struct Solid {
     /// Fraction of the critical step used by `dt = "auto"`.
     #[serde(default = "default_dt_safety")]
     pub dt_safety: f64,
+    /// Gravitational acceleration [g_x, g_y] acting on the rock, m/s² (e.g. [0, -9.81]).
+    #[serde(default)]
+    pub gravity: [f64; 2],
+    /// Initial velocities of the nodes inside polygons (later entries win).
+    #[serde(default)]
+    pub initial_velocity: Vec<InitialVelocity>,
+}
+
+/// `[[solid.initial_velocity]]`: the nodes inside `region` start with `velocity`.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct InitialVelocity {
+    /// Polygon [[x, y], ...], m.
+    pub region: Vec<[f64; 2]>,
+    /// Velocity [v_x, v_y], m/s.
+    pub velocity: [f64; 2],
 }
 
 fn default_dt_safety() -> f64 {
@@ -293,6 +309,12 @@ pub struct Contact {
     /// Coulomb friction angle of contacts, degrees.
     #[serde(default)]
     pub friction_angle: f64,
+    /// Tangential (slip-spring) stiffness = factor × E, N/m per unit thickness, –.
+    #[serde(default = "default_penalty")]
+    pub shear_penalty: f64,
+    /// Detection buffer, m (0 = 0.2 × the smallest mesh edge).
+    #[serde(default)]
+    pub buffer: f64,
 }
 
 impl Default for Contact {
@@ -301,6 +323,8 @@ impl Default for Contact {
             mode: ContactMode::Joints,
             penalty: default_penalty(),
             friction_angle: 0.0,
+            shear_penalty: default_penalty(),
+            buffer: 0.0,
         }
     }
 }
