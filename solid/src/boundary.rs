@@ -15,6 +15,7 @@ use fdem_scene::{Model, Result};
 /// Bit of [`Boundary::fixed`] for the x (y) component.
 pub const FIX_X: u8 = 1;
 pub const FIX_Y: u8 = 2;
+pub const FIX_XY: u8 = FIX_X | FIX_Y;
 
 /// A face loaded by pressure.
 #[derive(Debug, Clone, Copy, PartialEq)]

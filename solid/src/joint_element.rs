@@ -20,6 +20,10 @@ pub struct JointElements {
     pub damage: Vec<[f64; 3]>,
     /// Plastic slip of the friction law of broken joints, m.
     pub slip_pl: Vec<[f64; 3]>,
+    /// In-situ offsets [opening, slip] added to the measured separation, m: with them the joint
+    /// carries the in-situ traction σ₀·n at zero relative displacement (prestress
+    /// initialisation); zero otherwise.
+    pub offset: Vec<[f64; 2]>,
 }
 
 impl JointElements {
@@ -47,6 +51,7 @@ pub fn joint_forces(
     h0: f64,
     op: f64,
     pressure: [f64; 2],
+    offset: [f64; 2],
     x: &[[f64; 2]; 4],
     st: JointState,
 ) -> [[f64; 2]; 4] {
@@ -55,8 +60,16 @@ pub fn joint_forces(
     let d1 = [x[3][0] - x[1][0], x[3][1] - x[1][1]];
     let dm = [0.5 * (d0[0] + d1[0]), 0.5 * (d0[1] + d1[1])];
     let dot = |a: [f64; 2], b: [f64; 2]| a[0] * b[0] + a[1] * b[1];
-    let o = [dot(d0, n), dot(dm, n), dot(d1, n)];
-    let s = [dot(d0, e), dot(dm, e), dot(d1, e)];
+    let o = [
+        dot(d0, n) + offset[0],
+        dot(dm, n) + offset[0],
+        dot(d1, n) + offset[0],
+    ];
+    let s = [
+        dot(d0, e) + offset[1],
+        dot(dm, e) + offset[1],
+        dot(d1, e) + offset[1],
+    ];
     let mut sig = [0.0; 3];
     let mut tau = [0.0; 3];
     if *st.broken {
@@ -123,4 +136,48 @@ pub fn add_pressure_load(
         f[face + 1][0] += sign * nl[0] * f1 + shear * e[0];
         f[face + 1][1] += sign * nl[1] * f1 + shear * e[1];
     }
+}
+
+/// The in-situ offsets [opening, slip] of a joint of initial length `h0` with unit direction e and
+/// normal n, so that the law gives the traction σ₀·n (σ = n·σ₀·n, τ = e·σ₀·n) at zero relative
+/// displacement. Returns the offsets and whether the traction exceeds the joint's strength (then
+/// the offsets are clamped at the peak).
+pub fn insitu_offset(
+    law: &JointLaw,
+    h0: f64,
+    broken: bool,
+    e: [f64; 2],
+    n: [f64; 2],
+    s0: [f64; 3],
+) -> ([f64; 2], bool) {
+    let t = [s0[0] * n[0] + s0[2] * n[1], s0[2] * n[0] + s0[1] * n[1]];
+    let sigma = t[0] * n[0] + t[1] * n[1];
+    let tau = t[0] * e[0] + t[1] * e[1];
+    let sn = (-sigma).max(0.0);
+    let mut over = false;
+    if broken {
+        // Penalty in compression; the friction part is set through the plastic slip.
+        let o = if sigma < 0.0 { sigma * h0 / law.p } else { 0.0 };
+        over = sigma > 0.0 || tau.abs() > sn * law.tan_phi_r;
+        return ([o, 0.0], over);
+    }
+    let op = law.peak_opening(h0);
+    let o = if sigma <= 0.0 {
+        sigma * op / (2.0 * law.ft)
+    } else {
+        let q = (sigma / law.ft).min(1.0);
+        over |= sigma >= law.ft;
+        (1.0 - (1.0 - q).sqrt()) * op
+    };
+    let fs = law.cohesion + sn * law.tan_phi;
+    let s = if fs > 0.0 {
+        let sp = 2.0 * h0 * fs / law.pt;
+        let q = (tau.abs() / fs).min(1.0);
+        over |= tau.abs() >= fs;
+        tau.signum() * (1.0 - (1.0 - q).sqrt()) * sp
+    } else {
+        over |= tau != 0.0;
+        0.0
+    };
+    ([o, s], over)
 }

@@ -79,8 +79,8 @@ impl Writer {
             damage.push(j.damage[i].iter().cloned().fold(0.0, f64::max));
             broken.push(j.broken[i] as u8 as f64);
             let (o, sl) = end_separation(&j.nodes[i].map(|q| s.x[q as usize]));
-            opening.push(0.5 * (o[0] + o[1]));
-            slip.push(0.5 * (sl[0] + sl[1]));
+            opening.push(0.5 * (o[0] + o[1]) + j.offset[i][0]);
+            slip.push(0.5 * (sl[0] + sl[1]) + j.offset[i][1]);
             pressure.push(0.5 * (j.pressure[i][0] + j.pressure[i][1]));
         }
         let joint_path = self.dir.join(&joint_name);

@@ -8,10 +8,11 @@
 //! accumulated by two threads, and every reduction (kinetic energy, residual) sums fixed chunks
 //! in a fixed order, so results are bit-identical for any thread count. A step allocates nothing.
 
+pub use crate::boundary::FIX_XY;
 use crate::boundary::{Boundary, FIX_X, FIX_Y};
 use crate::gather::Gather;
 use crate::joint::{end_separation, frame, JointLaw};
-use crate::joint_element::{joint_forces, JointElements, JointState};
+use crate::joint_element::{insitu_offset, joint_forces, JointElements, JointState};
 use crate::material::Elastic;
 use crate::timestep::{critical_step, CriticalStep};
 use crate::triangle::{self, TriangleLaw, Triangles};
@@ -23,6 +24,9 @@ use rayon::prelude::*;
 const TRI_CHUNK: usize = 1024;
 const JOINT_CHUNK: usize = 1024;
 const NODE_CHUNK: usize = 2048;
+/// Below this many elements (triangles + joints) a step runs on the calling thread: the work is
+/// too small to pay for a parallel split. The arithmetic is the same either way.
+const SERIAL_BELOW: usize = 4096;
 
 /// Apertures and lengths of every hydraulic edge: the solid → fluid half of the coupling
 /// interface (DESIGN §7). Index = network edge id.
@@ -93,6 +97,7 @@ pub struct SolidSolver {
     last: Partial,
     monitor: Monitor,
     pool: Option<rayon::ThreadPool>,
+    serial: bool,
     /// Non-fatal notes about the scene (printed by the executable).
     pub warnings: Vec<String>,
 }
@@ -200,6 +205,31 @@ impl SolidSolver {
                 triangles.prestress.iter_mut().for_each(|p| *p = s);
             }
         }
+        joints.offset = vec![[0.0; 2]; nj];
+        if let (Some(s0), Some(InSituInit::Prestress)) =
+            (insitu, scene.insitu.as_ref().map(|i| i.init))
+        {
+            let mut over = 0;
+            for j in 0..nj {
+                let p = joints.nodes[j].map(|k| x0[k as usize]);
+                let (e, n, _) = frame(&p);
+                let (off, exceeded) =
+                    insitu_offset(&joint_law, joints.h0[j], joints.broken[j], e, n, s0);
+                joints.offset[j] = off;
+                over += exceeded as usize;
+                if joints.broken[j] {
+                    // Friction carries the in-situ shear (capped at the residual strength).
+                    let t = [s0[0] * n[0] + s0[2] * n[1], s0[2] * n[0] + s0[1] * n[1]];
+                    let (sigma, tau) = (t[0] * n[0] + t[1] * n[1], t[0] * e[0] + t[1] * e[1]);
+                    let cap = (-sigma).max(0.0) * joint_law.tan_phi_r;
+                    let tau = tau.clamp(-cap, cap);
+                    joints.slip_pl[j] = [-tau * joints.h0[j] / joint_law.pt; 3];
+                }
+            }
+            if over > 0 {
+                warnings.push(format!("{over} joint(s) cannot carry the in-situ traction σ₀·n (it exceeds their strength): they start at their peak and may fail at once"));
+            }
+        }
         let boundary = Boundary::build(model, insitu)?;
 
         let slot_nodes = triangles
@@ -257,6 +287,7 @@ impl SolidSolver {
         }
 
         let n = x0.len();
+        let serial = triangles.len() + joints.len() < SERIAL_BELOW;
         let mut s = SolidSolver {
             material,
             triangle_law,
@@ -286,6 +317,7 @@ impl SolidSolver {
             last: [0.0; 4],
             monitor: Monitor::default(),
             pool: None,
+            serial,
             warnings,
         };
 
@@ -516,8 +548,39 @@ impl SolidSolver {
         Ok(())
     }
 
+    /// Evaluates the internal nodal forces (triangles + joints, including fluid-pressure loads
+    /// of broken joints) at the current positions without advancing: N per unit thickness. Joint
+    /// state is updated as in a step.
+    pub fn internal_forces(&mut self) -> Vec<[f64; 2]> {
+        self.element_pass();
+        (0..self.n_nodes())
+            .map(|i| {
+                let mut f = [0.0; 2];
+                for &s in self.gather.of(i) {
+                    f[0] += self.slot_force[s as usize][0];
+                    f[1] += self.slot_force[s as usize][1];
+                }
+                f
+            })
+            .collect()
+    }
+
+    /// Overrides the time step without the critical-step check (tests of the estimate).
+    #[cfg(test)]
+    pub(crate) fn force_dt(&mut self, dt: f64) {
+        self.dt = dt;
+    }
+
     /// One explicit step (no checks).
     fn step_once(&mut self) {
+        self.element_pass();
+        self.node_pass();
+        self.time += self.dt;
+        self.steps += 1;
+    }
+
+    /// Follower boundary loads and the element forces into their slots.
+    fn element_pass(&mut self) {
         // External follower loads (pressurised boundaries): small, serial.
         for &i in &self.boundary.touched {
             self.follow[i as usize] = [0.0; 2];
@@ -534,19 +597,20 @@ impl SolidSolver {
         let flags = &mut self.tri_flags;
         let joints = &mut self.joints;
         let jlaw = &self.joint_law;
-        rayon::join(
-            || {
-                if law.viscosity > 0.0 {
-                    triangle_pass::<true>(tri, law, x, v, tri_slots, flags)
-                } else {
-                    triangle_pass::<false>(tri, law, x, v, tri_slots, flags)
-                }
-            },
-            || joint_pass(joints, jlaw, x, joint_slots),
-        );
-        self.node_pass();
-        self.time += self.dt;
-        self.steps += 1;
+        let serial = self.serial;
+        let mut tri_work = move || {
+            if law.viscosity > 0.0 {
+                triangle_pass::<true>(tri, law, x, v, tri_slots, flags, serial)
+            } else {
+                triangle_pass::<false>(tri, law, x, v, tri_slots, flags, serial)
+            }
+        };
+        if serial {
+            tri_work();
+            joint_pass(joints, jlaw, x, joint_slots, true);
+        } else {
+            rayon::join(tri_work, || joint_pass(joints, jlaw, x, joint_slots, false));
+        }
     }
 
     fn node_pass(&mut self) {
@@ -558,12 +622,8 @@ impl SolidSolver {
         let follow = &self.follow;
         let fixed = &self.boundary.fixed;
         let fv = &self.fixed_velocity;
-        self.x
-            .par_chunks_mut(NODE_CHUNK)
-            .zip(self.v.par_chunks_mut(NODE_CHUNK))
-            .zip(self.partials.par_iter_mut())
-            .enumerate()
-            .for_each(|(c, ((xc, vc), part))| {
+        let body =
+            |(c, ((xc, vc), part)): (usize, ((&mut [[f64; 2]], &mut [[f64; 2]]), &mut Partial))| {
                 let mut acc = [0.0f64; 4];
                 for k in 0..xc.len() {
                     let i = c * NODE_CHUNK + k;
@@ -597,7 +657,22 @@ impl SolidSolver {
                     }
                 }
                 *part = acc;
-            });
+            };
+        if self.serial {
+            self.x
+                .chunks_mut(NODE_CHUNK)
+                .zip(self.v.chunks_mut(NODE_CHUNK))
+                .zip(self.partials.iter_mut())
+                .enumerate()
+                .for_each(body);
+        } else {
+            self.x
+                .par_chunks_mut(NODE_CHUNK)
+                .zip(self.v.par_chunks_mut(NODE_CHUNK))
+                .zip(self.partials.par_iter_mut())
+                .enumerate()
+                .for_each(body);
+        }
         let mut total = [0.0; 4];
         for p in &self.partials {
             for k in 0..4 {
@@ -621,8 +696,9 @@ impl SolidSolver {
             let (_, _, h) = frame(&p);
             let broken = self.joints.broken[j];
             let (o, _) = end_separation(&p);
-            out.start[j] = if broken { o[0].max(0.0) } else { 0.0 };
-            out.end[j] = if broken { o[1].max(0.0) } else { 0.0 };
+            let off = self.joints.offset[j][0];
+            out.start[j] = if broken { (o[0] + off).max(0.0) } else { 0.0 };
+            out.end[j] = if broken { (o[1] + off).max(0.0) } else { 0.0 };
             out.length[j] = h;
             out.broken[j] = broken;
         }
@@ -750,9 +826,6 @@ impl SolidSolver {
     }
 }
 
-/// Both fixed-component bits.
-pub const FIX_XY: u8 = FIX_X | FIX_Y;
-
 fn triangle_pass<const VISCOUS: bool>(
     tri: &Triangles,
     law: &TriangleLaw,
@@ -760,57 +833,90 @@ fn triangle_pass<const VISCOUS: bool>(
     v: &[[f64; 2]],
     out: &mut [[f64; 2]],
     flags: &mut [u8],
+    serial: bool,
 ) {
-    out.par_chunks_mut(3 * TRI_CHUNK)
-        .zip(flags.par_iter_mut())
-        .enumerate()
-        .for_each(|(c, (out, flag))| {
-            let mut bad = 0u8;
-            for k in 0..out.len() / 3 {
-                let t = c * TRI_CHUNK + k;
-                let n = tri.nodes[t];
-                let p = [x[n[0] as usize], x[n[1] as usize], x[n[2] as usize]];
-                let vel = if VISCOUS {
-                    [v[n[0] as usize], v[n[1] as usize], v[n[2] as usize]]
-                } else {
-                    [[0.0; 2]; 3]
-                };
-                let (f, j) = triangle::forces::<VISCOUS>(
-                    law,
-                    &tri.inv[t],
-                    tri.area[t],
-                    &tri.prestress[t],
-                    &p,
-                    &vel,
-                );
-                bad |= (j <= 0.0) as u8;
-                out[3 * k] = f[0];
-                out[3 * k + 1] = f[1];
-                out[3 * k + 2] = f[2];
-            }
-            *flag = bad;
-        });
+    let body = |(c, (out, flag)): (usize, (&mut [[f64; 2]], &mut u8))| {
+        let mut bad = 0u8;
+        for k in 0..out.len() / 3 {
+            let t = c * TRI_CHUNK + k;
+            let n = tri.nodes[t];
+            let p = [x[n[0] as usize], x[n[1] as usize], x[n[2] as usize]];
+            let vel = if VISCOUS {
+                [v[n[0] as usize], v[n[1] as usize], v[n[2] as usize]]
+            } else {
+                [[0.0; 2]; 3]
+            };
+            let (f, j) = triangle::forces::<VISCOUS>(
+                law,
+                &tri.inv[t],
+                tri.area[t],
+                &tri.prestress[t],
+                &p,
+                &vel,
+            );
+            bad |= (j <= 0.0) as u8;
+            out[3 * k] = f[0];
+            out[3 * k + 1] = f[1];
+            out[3 * k + 2] = f[2];
+        }
+        *flag = bad;
+    };
+    if serial {
+        out.chunks_mut(3 * TRI_CHUNK)
+            .zip(flags.iter_mut())
+            .enumerate()
+            .for_each(body);
+    } else {
+        out.par_chunks_mut(3 * TRI_CHUNK)
+            .zip(flags.par_iter_mut())
+            .enumerate()
+            .for_each(body);
+    }
 }
 
-fn joint_pass(j: &mut JointElements, law: &JointLaw, x: &[[f64; 2]], out: &mut [[f64; 2]]) {
-    let (nodes, h0, op, pressure) = (&j.nodes, &j.h0, &j.op, &j.pressure);
-    out.par_chunks_mut(4 * JOINT_CHUNK)
-        .zip(j.broken.par_chunks_mut(JOINT_CHUNK))
-        .zip(j.damage.par_chunks_mut(JOINT_CHUNK))
-        .zip(j.slip_pl.par_chunks_mut(JOINT_CHUNK))
-        .enumerate()
-        .for_each(|(c, (((out, broken), damage), slip))| {
-            for k in 0..broken.len() {
-                let i = c * JOINT_CHUNK + k;
-                let n = nodes[i];
-                let p = n.map(|q| x[q as usize]);
-                let st = JointState {
-                    broken: &mut broken[k],
-                    damage: &mut damage[k],
-                    slip_pl: &mut slip[k],
-                };
-                let f = joint_forces(law, h0[i], op[i], pressure[i], &p, st);
-                out[4 * k..4 * k + 4].copy_from_slice(&f);
-            }
-        });
+type JointChunk<'a> = (
+    usize,
+    (
+        ((&'a mut [[f64; 2]], &'a mut [bool]), &'a mut [[f64; 3]]),
+        &'a mut [[f64; 3]],
+    ),
+);
+
+fn joint_pass(
+    j: &mut JointElements,
+    law: &JointLaw,
+    x: &[[f64; 2]],
+    out: &mut [[f64; 2]],
+    serial: bool,
+) {
+    let (nodes, h0, op, pressure, offset) = (&j.nodes, &j.h0, &j.op, &j.pressure, &j.offset);
+    let body = |(c, (((out, broken), damage), slip)): JointChunk| {
+        for k in 0..broken.len() {
+            let i = c * JOINT_CHUNK + k;
+            let n = nodes[i];
+            let p = n.map(|q| x[q as usize]);
+            let st = JointState {
+                broken: &mut broken[k],
+                damage: &mut damage[k],
+                slip_pl: &mut slip[k],
+            };
+            let f = joint_forces(law, h0[i], op[i], pressure[i], offset[i], &p, st);
+            out[4 * k..4 * k + 4].copy_from_slice(&f);
+        }
+    };
+    if serial {
+        out.chunks_mut(4 * JOINT_CHUNK)
+            .zip(j.broken.chunks_mut(JOINT_CHUNK))
+            .zip(j.damage.chunks_mut(JOINT_CHUNK))
+            .zip(j.slip_pl.chunks_mut(JOINT_CHUNK))
+            .enumerate()
+            .for_each(body);
+    } else {
+        out.par_chunks_mut(4 * JOINT_CHUNK)
+            .zip(j.broken.par_chunks_mut(JOINT_CHUNK))
+            .zip(j.damage.par_chunks_mut(JOINT_CHUNK))
+            .zip(j.slip_pl.par_chunks_mut(JOINT_CHUNK))
+            .enumerate()
+            .for_each(body);
+    }
 }

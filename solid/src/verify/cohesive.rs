@@ -1,11 +1,291 @@
-use fdem_scene::report::{CaseOptions, Report};
-use fdem_scene::Result;
-pub fn run(_o: &CaseOptions) -> Result<Report> {
-    Ok(Report::new("todo", vec![], false))
+//! `tension` and `shear`: one joint row (scenes/joint_bar.msh) loaded to complete failure under
+//! displacement control; the peak stress and the dissipated energy against the joint law's
+//! strength and fracture energy.
+
+use super::{load, solver};
+use crate::boundary::FIX_X;
+use crate::boundary::FIX_Y;
+use crate::SolidSolver;
+use fdem_scene::report::{timed, CaseOptions, Report, Row};
+use fdem_scene::{Error, Model, Result};
+
+/// Loading speed of `tension` (top side, y), m/s, reached after a smooth ramp.
+const V_TENSION: f64 = 1e-3;
+/// Ramp duration, s (≈ 20 P-wave transits of the bar): keeps the start-up wave below 0.1% of f_t.
+const RAMP: f64 = 1e-3;
+/// Slip speed of `shear`, m/s. The shear box prescribes x everywhere, so no x dynamics arise.
+const V_SHEAR: f64 = 1e-2;
+
+struct Bar {
+    model: Model,
+    width: f64,
+    y_line: f64,
+    ft: f64,
+    cohesion: f64,
+    tan_phi: f64,
+    tan_phi_r: f64,
+    gi: f64,
+    gii: f64,
 }
-pub fn run_tension(_o: &CaseOptions) -> Result<Report> {
-    Ok(Report::new("todo", vec![], false))
+
+fn bar(opts: &CaseOptions, name: &str) -> Result<Bar> {
+    let model = load(opts, name)?;
+    let sc = &model.scene.scene;
+    let j = sc
+        .joints
+        .clone()
+        .ok_or_else(|| Error::Other(format!("{name}.toml: needs [joints]")))?;
+    if model.disc.joints.is_empty() {
+        return Err(Error::Other(format!("{name}.toml: the mesh has no joints")));
+    }
+    let v0 = model.disc.joints.vertices[0][0];
+    let rad = |d: f64| d.to_radians().tan();
+    Ok(Bar {
+        width: sc.domain.width,
+        y_line: model.mesh.points[v0 as usize][1],
+        ft: j.tensile_strength,
+        cohesion: j.cohesion,
+        tan_phi: rad(j.friction_angle),
+        tan_phi_r: rad(j.residual_friction_angle.unwrap_or(j.friction_angle)),
+        gi: j.gi,
+        gii: j.gii,
+        model,
+    })
 }
-pub fn run_shear(_o: &CaseOptions) -> Result<Report> {
-    Ok(Report::new("todo", vec![], false))
+
+/// Nodes of the faces of boundary group `name`.
+fn boundary_nodes(model: &Model, name: &str) -> Vec<u32> {
+    let mut v: Vec<u32> = model
+        .disc
+        .faces
+        .get(name)
+        .into_iter()
+        .flatten()
+        .flat_map(|f| f.nodes)
+        .collect();
+    v.sort_unstable();
+    v.dedup();
+    v
+}
+
+/// Nodes above / below the joint line (by the centroids of their triangles).
+fn halves(s: &SolidSolver, y_line: f64) -> (Vec<u32>, Vec<u32>) {
+    let mut above = vec![false; s.n_nodes()];
+    for n in &s.triangles.nodes {
+        let yc = n.iter().map(|&k| s.x_ref[k as usize][1]).sum::<f64>() / 3.0;
+        if yc > y_line {
+            for &k in n {
+                above[k as usize] = true;
+            }
+        }
+    }
+    let up = (0..s.n_nodes() as u32)
+        .filter(|&i| above[i as usize])
+        .collect();
+    let down = (0..s.n_nodes() as u32)
+        .filter(|&i| !above[i as usize])
+        .collect();
+    (up, down)
+}
+
+fn ramp(t: f64) -> f64 {
+    if t >= RAMP {
+        1.0
+    } else {
+        let u = t / RAMP;
+        u * u * (3.0 - 2.0 * u)
+    }
+}
+
+/// What a failure test measured.
+struct Failure {
+    peak: f64,
+    dissipated: f64,
+    steps: u64,
+    all_broken: bool,
+    curve: Vec<(f64, f64)>,
+}
+
+pub fn run_tension(opts: &CaseOptions) -> Result<Report> {
+    let b = bar(opts, "tension")?;
+    let (res, wall) = timed(|| tension(&b, opts));
+    let f = res?;
+    let law = crate::joint::JointLaw::new(
+        b.model.scene.scene.joints.as_ref().unwrap(),
+        b.model.scene.scene.solid.as_ref().unwrap().young,
+        true,
+    );
+    let h = b.width / b.model.disc.joints.len() as f64;
+    let pre_peak = 2.0 / 3.0 * b.ft * law.peak_opening(h);
+    let g = f.dissipated - pre_peak;
+    let _ = &f.curve;
+    let rows = vec![Row::new()
+        .param("loading_rate_m_per_s", V_TENSION)
+        .param("ramp_s", RAMP)
+        .param("steps", f.steps)
+        .param("peak_stress", f.peak)
+        .param("dissipated_per_area", g)
+        .param("pre_peak_work_per_area", pre_peak)
+        .error("peak_rel", (f.peak - b.ft).abs() / b.ft)
+        .error("energy_rel", (g - b.gi).abs() / b.gi)
+        .tolerance("peak_rel", 0.02)
+        .tolerance("energy_rel", 0.03)
+        .wall(wall)];
+    Ok(Report::new("tension", rows, f.all_broken))
+}
+
+fn tension(b: &Bar, opts: &CaseOptions) -> Result<Failure> {
+    let mut s = solver(&b.model, opts)?;
+    let top = boundary_nodes(&b.model, "top");
+    let expected_end = (b.ft / s.material.young * b.model.scene.scene.domain.height
+        + s.joint_law.opening_range())
+        / V_TENSION;
+    let max_steps = (2.0 * (expected_end + RAMP) / s.dt()) as u64;
+    let dt = s.dt();
+    let mut f = Failure {
+        peak: 0.0,
+        dissipated: 0.0,
+        steps: 0,
+        all_broken: false,
+        curve: vec![],
+    };
+    let mut u = 0.0;
+    let mut after_break = 0u64;
+    while f.steps < max_steps {
+        let v = V_TENSION * ramp(s.time());
+        s.prescribe_velocity(&top, FIX_Y, [0.0, v]);
+        s.step()?;
+        f.steps += 1;
+        u += v * dt;
+        let reaction = -s.internal_force_on(&top)[1];
+        let sigma = reaction / b.width;
+        f.peak = f.peak.max(sigma);
+        f.dissipated += reaction * v * dt / b.width;
+        if f.steps % 200 == 0 {
+            f.curve.push((u, sigma));
+        }
+        if s.n_broken() == s.joints.len() {
+            after_break += 1;
+            if after_break > 2000 {
+                f.all_broken = true;
+                break;
+            }
+        }
+    }
+    // Energy still stored in the bar (strain + kinetic) was not dissipated.
+    f.dissipated -= (s.strain_energy() + s.kinetic_energy()) / b.width;
+    Ok(f)
+}
+
+pub fn run_shear(opts: &CaseOptions) -> Result<Report> {
+    let b = bar(opts, "shear")?;
+    let sigma_n = b
+        .model
+        .scene
+        .scene
+        .boundary
+        .iter()
+        .find(|bc| bc.edge == "top")
+        .and_then(|bc| bc.traction)
+        .map(|t| -t[1])
+        .ok_or_else(|| Error::Other("shear.toml: needs a traction on the top".into()))?;
+    let (res, wall) = timed(|| shear(&b, sigma_n, opts));
+    let f = res?;
+    let fs = b.cohesion + sigma_n * b.tan_phi;
+    let rows = vec![Row::new()
+        .param("loading_rate_m_per_s", V_SHEAR)
+        .param("normal_stress", sigma_n)
+        .param("steps", f.steps)
+        .param("peak_stress", f.peak)
+        .param("shear_strength", fs)
+        .param("residual_strength", sigma_n * b.tan_phi_r)
+        .param("dissipated_per_area", f.dissipated)
+        .error("peak_rel", (f.peak - fs).abs() / fs)
+        .error("energy_rel", (f.dissipated - b.gii).abs() / b.gii)
+        .tolerance("peak_rel", 0.02)
+        .tolerance("energy_rel", 0.03)
+        .wall(wall)];
+    Ok(Report::new("shear", rows, f.all_broken))
+}
+
+fn shear(b: &Bar, sigma_n: f64, opts: &CaseOptions) -> Result<Failure> {
+    let mut s = solver(&b.model, opts)?;
+    let (up, down) = halves(&s, b.y_line);
+    s.prescribe_velocity(&down, FIX_X, [0.0, 0.0]);
+    s.prescribe_velocity(&up, FIX_X, [0.0, 0.0]);
+    // Settle the normal compression first, by dynamic relaxation near critical damping of the
+    // bar's first axial mode (ω₁ ≈ π c_p / 2H).
+    let xi = s.damping;
+    let omega1 =
+        std::f64::consts::PI * s.material.wave_speed() / (2.0 * b.model.scene.scene.domain.height);
+    s.damping = (2.0 * omega1).min(0.5 / s.dt());
+    let rr = s.relax(1e-8, 200_000)?;
+    s.damping = xi;
+    if std::env::var("FDEM_DEBUG").is_ok() {
+        for j in 0..s.joints.len() {
+            let p = s.joints.nodes[j].map(|k| s.x[k as usize]);
+            let (o, sl) = crate::joint::end_separation(&p);
+            eprintln!(
+                "relax {rr:?} joint {j}: o {o:?} s {sl:?} sigma {:?}",
+                [
+                    o[0] * s.joint_law.p / s.joints.h0[j],
+                    o[1] * s.joint_law.p / s.joints.h0[j]
+                ]
+            );
+        }
+    }
+    let fr = sigma_n * b.tan_phi_r;
+    let fs = b.cohesion + sigma_n * b.tan_phi;
+    let sp = 2.0 * (b.width / s.joints.len() as f64) * fs / s.joint_law.pt;
+    let range = sp + b.gii / ((fs - fr) * s.joint_law.iz);
+    let max_steps = (2.0 * range / V_SHEAR / s.dt()) as u64;
+    s.prescribe_velocity(&up, FIX_X, [V_SHEAR, 0.0]);
+    let dt = s.dt();
+    let mut f = Failure {
+        peak: 0.0,
+        dissipated: 0.0,
+        steps: 0,
+        all_broken: false,
+        curve: vec![],
+    };
+    let mut slip = 0.0;
+    let mut after_break = 0u64;
+    while f.steps < max_steps {
+        s.step()?;
+        f.steps += 1;
+        slip += V_SHEAR * dt;
+        let tau = -s.internal_force_on(&up)[0] / b.width;
+        f.peak = f.peak.max(tau);
+        if slip > sp {
+            f.dissipated += (tau - fr) * V_SHEAR * dt;
+        }
+        if f.steps % 200 == 0 {
+            f.curve.push((slip, tau));
+        }
+        if s.n_broken() == s.joints.len() {
+            after_break += 1;
+            if after_break > 2000 {
+                f.all_broken = true;
+                break;
+            }
+        }
+    }
+    Ok(f)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn tension_peak_within_2_percent_and_energy_within_3_percent_of_gi() {
+        let r = super::run_tension(&super::super::test_options(0)).unwrap();
+        eprintln!("{}", serde_json::to_string(&r).unwrap());
+        assert!(r.passed, "{}", serde_json::to_string_pretty(&r).unwrap());
+    }
+
+    #[test]
+    fn shear_peak_within_2_percent_and_energy_within_3_percent_of_gii() {
+        let r = super::run_shear(&super::super::test_options(0)).unwrap();
+        eprintln!("{}", serde_json::to_string(&r).unwrap());
+        assert!(r.passed, "{}", serde_json::to_string_pretty(&r).unwrap());
+    }
 }
