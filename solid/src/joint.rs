@@ -76,6 +76,8 @@ pub struct JointLaw {
     pub iz: f64,
     /// Opening softening range o_r − o_p = G_I / (f_t I_z), m (0 for a contact-only law).
     pub dro: f64,
+    /// 1/(4 f_t), 1/Pa (0 for a contact-only law).
+    pub inv_4ft: f64,
     /// What a broken joint carries in compression.
     pub contact: bool,
 }
@@ -94,17 +96,17 @@ impl JointLaw {
             pt: j.shear_penalty * young,
             iz: z_integral(),
             dro: 0.0,
+            inv_4ft: 0.0,
             contact,
         }
         .with_range()
     }
 
     fn with_range(mut self) -> Self {
-        self.dro = if self.ft > 0.0 {
-            self.gi / (self.ft * self.iz)
-        } else {
-            0.0
-        };
+        if self.ft > 0.0 {
+            self.dro = self.gi / (self.ft * self.iz);
+            self.inv_4ft = 0.25 / self.ft;
+        }
         self
     }
 
@@ -122,6 +124,7 @@ impl JointLaw {
             pt: penalty * young,
             iz: z_integral(),
             dro: 0.0,
+            inv_4ft: 0.0,
             contact,
         }
     }
@@ -137,25 +140,54 @@ impl JointLaw {
     }
 }
 
-/// Stress at one integration point of an intact joint: (σ, τ, D).
-/// `k_n` = p/h₀ (Pa/m), `op` = o_p, `dro` = o_r − o_p, `h0` = initial length.
-#[inline(always)]
+/// Stress at one integration point of an intact joint: (σ, τ, D), with `op` = o_p and `dro` =
+/// o_r − o_p (see [`intact_point_k`], which the kernel calls with precomputed stiffnesses).
 pub fn intact_point(law: &JointLaw, h0: f64, op: f64, dro: f64, o: f64, s: f64) -> (f64, f64, f64) {
-    let sigma_c = if o < 0.0 { 2.0 * o * law.ft / op } else { 0.0 };
+    debug_assert!((dro - law.dro).abs() <= 1e-12 * dro.abs());
+    intact_point_k(law, law.p / h0, law.pt / h0, op, o, s)
+}
+
+/// [`intact_point`] with k_n = p/h₀ and k_t = p_t/h₀ (Pa/m) given. The pre-peak branches are
+/// written without divisions by o_p and s_p: with r = o/o_p, f_t (2r − r²) = k_n o − k_n² o²/(4 f_t)
+/// (since o_p = 2 f_t/k_n), and likewise f_s (2r − r²) = k_t |s| − k_t² s²/(4 f_s).
+#[inline(always)]
+pub fn intact_point_k(
+    law: &JointLaw,
+    kn: f64,
+    kt: f64,
+    op: f64,
+    o: f64,
+    s: f64,
+) -> (f64, f64, f64) {
+    let sigma_c = if o < 0.0 { kn * o } else { 0.0 };
     let sn = -sigma_c;
     let fs = law.cohesion + sn * law.tan_phi;
     let fr = sn * law.tan_phi_r;
-    let sp = 2.0 * h0 * fs / law.pt;
     let abs_s = s.abs();
-    let d_o = if o > op { (o - op) / dro } else { 0.0 };
-    let d_s = if abs_s > sp {
-        let drs = law.gii / ((fs - fr).max(1e-9 * law.ft) * law.iz);
-        (abs_s - sp) / drs
+    let past_o = o > op;
+    let past_s = kt * abs_s > 2.0 * fs;
+    if !past_o && !past_s {
+        let sigma = if o < 0.0 {
+            sigma_c
+        } else {
+            kn * o - kn * kn * o * o * law.inv_4ft
+        };
+        let tau = if fs > 0.0 {
+            s * (kt - kt * kt * abs_s / (4.0 * fs))
+        } else {
+            0.0
+        };
+        return (sigma, tau, 0.0);
+    }
+    let sp = 2.0 * fs / kt;
+    let d_o = if past_o { (o - op) / law.dro } else { 0.0 };
+    let d_s = if past_s {
+        (abs_s - sp) * (fs - fr).max(1e-9 * law.ft) * law.iz / law.gii
     } else {
         0.0
     };
     let d = (d_o * d_o + d_s * d_s).sqrt();
-    let zd = if d > 0.0 { z(d) } else { 1.0 };
+    let zd = z(d);
     let g = |r: f64| {
         let r = r.min(1.0);
         2.0 * r - r * r

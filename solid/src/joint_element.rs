@@ -1,7 +1,7 @@
 //! The joint elements as a structure of arrays and their force kernel (law in [`crate::joint`]),
 //! including the fluid-pressure loading of broken joint faces (paper eqs. 16–18).
 
-use crate::joint::{broken_point, frame, intact_point, JointLaw};
+use crate::joint::{broken_point, frame, intact_point_k, JointLaw};
 
 /// Joint data, one entry per joint of the discretisation (same index).
 #[derive(Debug, Clone, Default)]
@@ -78,10 +78,10 @@ pub fn joint_forces(
             (sig[k], tau[k]) = broken_point(law, kn, kt, o[k], s[k], &mut st.slip_pl[k]);
         }
     } else {
-        let dro = law.dro;
+        let (kn, kt) = (law.p / h0, law.pt / h0);
         let mut failed = 0;
         for k in 0..3 {
-            let (a, b, d) = intact_point(law, h0, op, dro, o[k], s[k]);
+            let (a, b, d) = intact_point_k(law, kn, kt, op, o[k], s[k]);
             sig[k] = a;
             tau[k] = b;
             if d > st.damage[k] {

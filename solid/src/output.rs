@@ -68,20 +68,22 @@ impl Writer {
                 Field::vector("dir2", &d2),
             ],
         )?;
+        // Joints as line cells in the discretisation's joint order (= hydraulic edge order).
         let j = &s.joints;
-        let lines: Vec<[u32; 2]> = j.nodes.iter().map(|n| [n[0], n[1]]).collect();
-        let mut damage = Vec::with_capacity(j.len());
-        let mut broken = Vec::with_capacity(j.len());
-        let mut opening = Vec::with_capacity(j.len());
-        let mut slip = Vec::with_capacity(j.len());
-        let mut pressure = Vec::with_capacity(j.len());
-        for i in 0..j.len() {
-            damage.push(j.damage[i].iter().cloned().fold(0.0, f64::max));
-            broken.push(j.broken[i] as u8 as f64);
-            let (o, sl) = end_separation(&j.nodes[i].map(|q| s.x[q as usize]));
-            opening.push(0.5 * (o[0] + o[1]) + j.offset[i][0]);
-            slip.push(0.5 * (sl[0] + sl[1]) + j.offset[i][1]);
-            pressure.push(0.5 * (j.pressure[i][0] + j.pressure[i][1]));
+        let order = s.joint_order();
+        let n = j.len();
+        let mut lines = vec![[0u32; 2]; n];
+        let (mut damage, mut broken, mut opening) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let (mut slip, mut pressure) = (vec![0.0; n], vec![0.0; n]);
+        for k in 0..n {
+            let i = order[k] as usize;
+            lines[i] = [j.nodes[k][0], j.nodes[k][1]];
+            damage[i] = j.damage[k].iter().cloned().fold(0.0, f64::max);
+            broken[i] = j.broken[k] as u8 as f64;
+            let (o, sl) = end_separation(&j.nodes[k].map(|q| s.x[q as usize]));
+            opening[i] = 0.5 * (o[0] + o[1]) + j.offset[k][0];
+            slip[i] = 0.5 * (sl[0] + sl[1]) + j.offset[k][1];
+            pressure[i] = 0.5 * (j.pressure[k][0] + j.pressure[k][1]);
         }
         let joint_path = self.dir.join(&joint_name);
         write_vtu(

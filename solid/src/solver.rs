@@ -8,8 +8,9 @@
 //! accumulated by two threads, and every reduction (kinetic energy, residual) sums fixed chunks
 //! in a fixed order, so results are bit-identical for any thread count. A step allocates nothing.
 
+use crate::boundary::Boundary;
 pub use crate::boundary::FIX_XY;
-use crate::boundary::{Boundary, FIX_X, FIX_Y};
+pub use crate::boundary::{FIX_X, FIX_Y};
 use crate::gather::Gather;
 use crate::joint::{end_separation, frame, JointLaw};
 use crate::joint_element::{insitu_offset, joint_forces, JointElements, JointState};
@@ -64,6 +65,7 @@ pub struct SolidSolver {
     pub triangle_law: TriangleLaw,
     pub joint_law: JointLaw,
     pub triangles: Triangles,
+    /// Joint elements in internal order (see [`Self::joint_order`]).
     pub joints: JointElements,
     /// Current node positions, m.
     pub x: Vec<[f64; 2]>,
@@ -85,6 +87,9 @@ pub struct SolidSolver {
     pressure: Vec<f64>,
     /// Network node of each joint end (v0, v1).
     joint_net: Vec<[u32; 2]>,
+    /// Internal joint k → discretisation joint id, and the inverse.
+    joint_order: Vec<u32>,
+    joint_index: Vec<u32>,
     /// Aperture of each well edge (network edges after the joints), m.
     well_aperture: Vec<f64>,
     well_length: Vec<f64>,
@@ -159,10 +164,28 @@ impl SolidSolver {
         };
 
         let nj = disc.joints.len();
+        // Joints are processed in the order of their first node (memory locality of the node
+        // reads and of the force gather); `joint_order[k]` = the discretisation's joint id of
+        // internal joint k. Every joint-indexed input and output uses the discretisation's ids.
+        let mut joint_order: Vec<u32> = (0..nj as u32).collect();
+        joint_order.sort_by_key(|&j| {
+            let n = disc.joints.nodes[j as usize];
+            (n[0].min(n[2]), j)
+        });
+        let mut joint_index = vec![0u32; nj];
+        for (k, &j) in joint_order.iter().enumerate() {
+            joint_index[j as usize] = k as u32;
+        }
         let mut joints = JointElements {
-            nodes: disc.joints.nodes.clone(),
+            nodes: joint_order
+                .iter()
+                .map(|&j| disc.joints.nodes[j as usize])
+                .collect(),
             pressure: vec![[0.0; 2]; nj],
-            broken: disc.joints.fracture.iter().map(|f| f.is_some()).collect(),
+            broken: joint_order
+                .iter()
+                .map(|&j| disc.joints.fracture[j as usize].is_some())
+                .collect(),
             damage: vec![[0.0; 3]; nj],
             slip_pl: vec![[0.0; 3]; nj],
             ..Default::default()
@@ -183,11 +206,9 @@ impl SolidSolver {
         for (i, &v) in model.network.node_vertex.iter().enumerate() {
             net_of_vertex[v as usize] = i as u32;
         }
-        let joint_net: Vec<[u32; 2]> = disc
-            .joints
-            .vertices
+        let joint_net: Vec<[u32; 2]> = joint_order
             .iter()
-            .map(|v| v.map(|k| net_of_vertex[k as usize]))
+            .map(|&j| disc.joints.vertices[j as usize].map(|k| net_of_vertex[k as usize]))
             .collect();
         let mut well_aperture = vec![];
         let mut well_length = vec![];
@@ -307,6 +328,8 @@ impl SolidSolver {
             partials: vec![[0.0; 4]; n.div_ceil(NODE_CHUNK)],
             pressure: vec![0.0; model.network.n_nodes()],
             joint_net,
+            joint_order,
+            joint_index,
             well_aperture,
             well_length,
             damping: solid.damping,
@@ -334,7 +357,7 @@ impl SolidSolver {
             let mut p = vec![0.0; model.network.n_nodes()];
             for (j, f) in disc.joints.fracture.iter().enumerate() {
                 if let Some(f) = f {
-                    for &k in &s.joint_net[j] {
+                    for &k in &s.joint_net[s.joint_index[j] as usize] {
                         p[k as usize] = scene.fractures[*f as usize].pressure;
                     }
                 }
@@ -434,7 +457,7 @@ impl SolidSolver {
         let mut q = self.pressure.clone();
         for (j, f) in model.disc.joints.fracture.iter().enumerate() {
             if f.is_some() {
-                for &k in &self.joint_net[j] {
+                for &k in &self.joint_net[self.joint_index[j] as usize] {
                     q[k as usize] = p;
                 }
             }
@@ -691,12 +714,13 @@ impl SolidSolver {
         out.end.resize(ne, 0.0);
         out.length.resize(ne, 0.0);
         out.broken.resize(ne, false);
-        for j in 0..nj {
-            let p = self.joints.nodes[j].map(|k| self.x[k as usize]);
+        for k in 0..nj {
+            let j = self.joint_order[k] as usize;
+            let p = self.joints.nodes[k].map(|q| self.x[q as usize]);
             let (_, _, h) = frame(&p);
-            let broken = self.joints.broken[j];
+            let broken = self.joints.broken[k];
             let (o, _) = end_separation(&p);
-            let off = self.joints.offset[j][0];
+            let off = self.joints.offset[k][0];
             out.start[j] = if broken { (o[0] + off).max(0.0) } else { 0.0 };
             out.end[j] = if broken { (o[1] + off).max(0.0) } else { 0.0 };
             out.length[j] = h;
@@ -818,6 +842,11 @@ impl SolidSolver {
         self.joints.slip_pl.copy_from_slice(&s.slip_pl);
         self.time = s.time;
         self.steps = s.steps;
+    }
+
+    /// The discretisation's joint id of each internal joint (the order of [`Self::joints`]).
+    pub fn joint_order(&self) -> &[u32] {
+        &self.joint_order
     }
 
     /// Fixed components of each node ([`FIX_X`], [`FIX_Y`] bits).
