@@ -65,19 +65,38 @@ fn gmsh_file_maps_physical_groups() {
     assert_eq!(m.mesh.points[4], [0.5, 0.5]);
     assert_eq!(m.mesh.triangles.len(), 4);
     for t in 0..4 {
-        assert!(m.mesh.area(t) > 0.0, "triangle {t} reoriented counter-clockwise");
+        assert!(
+            m.mesh.area(t) > 0.0,
+            "triangle {t} reoriented counter-clockwise"
+        );
     }
     assert_eq!(m.mesh.boundaries["bottom"], vec![[0, 1]]);
-    assert_eq!(m.mesh.boundaries["left"], vec![[3, 0]], "oriented with the domain on its left");
+    assert_eq!(
+        m.mesh.boundaries["left"],
+        vec![[3, 0]],
+        "oriented with the domain on its left"
+    );
     assert_eq!(m.mesh.fractures.len(), 1);
     assert_eq!(m.mesh.fractures[0].len(), 1);
     assert_eq!(m.mesh.joint_zone, Some(vec![true; 4]));
     assert_eq!(m.disc.joints.len(), 4);
-    assert_eq!(m.disc.joints.fracture.iter().filter(|f| f.is_some()).count(), 1);
+    assert_eq!(
+        m.disc
+            .joints
+            .fracture
+            .iter()
+            .filter(|f| f.is_some())
+            .count(),
+        1
+    );
     assert_eq!(m.network.n_nodes(), 5);
 
     // A broken file gives a clear error naming it.
-    std::fs::write(dir.join("bad.msh"), "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$Nodes\ngarbage").unwrap();
+    std::fs::write(
+        dir.join("bad.msh"),
+        "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$Nodes\ngarbage",
+    )
+    .unwrap();
     let bad = parse(dir.join("s.toml"), text.replace("square.msh", "bad.msh")).unwrap();
     let err = Model::build(bad).unwrap_err().to_string();
     assert!(err.contains("bad.msh") && err.contains("Gmsh"), "{err}");

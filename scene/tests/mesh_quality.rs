@@ -47,8 +47,14 @@ fn quality_sizes_and_area() {
     };
     let total: f64 = f.iter().map(len).sum();
     let expected = (0.75f64 - 1.5).hypot(0.3);
-    assert!((total - expected).abs() < 1e-9, "fracture edges cover the segment: {total} vs {expected}");
-    assert!(f.iter().all(|e| len(e) <= 1.3 * 0.02), "fracture edges at size_near");
+    assert!(
+        (total - expected).abs() < 1e-9,
+        "fracture edges cover the segment: {total} vs {expected}"
+    );
+    assert!(
+        f.iter().all(|e| len(e) <= 1.3 * 0.02),
+        "fracture edges at size_near"
+    );
     // The fracture chain runs from `from` to `to`.
     assert_eq!(m.mesh.points[f[0][0] as usize], [0.75, 0.5]);
     assert_eq!(m.mesh.points[f.last().unwrap()[1] as usize], [1.5, 0.8]);
@@ -57,7 +63,10 @@ fn quality_sizes_and_area() {
     }
     // The well crosses the fracture: the crossing is a vertex of both.
     let well_vertices: Vec<u32> = m.mesh.wells[0].iter().flatten().copied().collect();
-    assert!(f.iter().flatten().any(|v| well_vertices.contains(v)), "crossing shared");
+    assert!(
+        f.iter().flatten().any(|v| well_vertices.contains(v)),
+        "crossing shared"
+    );
 }
 
 #[test]
@@ -65,8 +74,14 @@ fn holes_are_empty_and_bounded() {
     let m = model(PLATE);
     for t in 0..m.mesh.triangles.len() {
         let p = m.mesh.triangles[t].map(|v| m.mesh.points[v as usize]);
-        let c = [(p[0][0] + p[1][0] + p[2][0]) / 3.0, (p[0][1] + p[1][1] + p[2][1]) / 3.0];
-        assert!((c[0] - 0.6).hypot(c[1] - 0.5) > 0.14, "triangle {t} inside the hole");
+        let c = [
+            (p[0][0] + p[1][0] + p[2][0]) / 3.0,
+            (p[0][1] + p[1][1] + p[2][1]) / 3.0,
+        ];
+        assert!(
+            (c[0] - 0.6).hypot(c[1] - 0.5) > 0.14,
+            "triangle {t} inside the hole"
+        );
     }
     let hole = &m.mesh.holes[0];
     assert!(hole.len() >= 12);
@@ -105,5 +120,8 @@ fn paper_scene_counts_near_the_paper() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes");
     let m = Model::load(dir.join("validation2_model1.toml")).unwrap();
     let n = m.mesh.triangles.len() as f64;
-    assert!((n - 11502.0).abs() / 11502.0 < 0.05, "validation 2: {n} triangles vs the paper's 11502");
+    assert!(
+        (n - 11502.0).abs() / 11502.0 < 0.05,
+        "validation 2: {n} triangles vs the paper's 11502"
+    );
 }

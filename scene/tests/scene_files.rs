@@ -12,7 +12,11 @@ fn shipped_scenes_parse() {
         if path.extension().is_some_and(|e| e == "toml") {
             let loaded = fdem_scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
             let text = std::fs::read_to_string(&path).unwrap();
-            assert!(text.starts_with("# "), "{}: scenes start with a header comment", path.display());
+            assert!(
+                text.starts_with("# "),
+                "{}: scenes start with a header comment",
+                path.display()
+            );
             assert!(loaded.scene.domain.width > 0.0);
             n += 1;
         }
@@ -23,25 +27,45 @@ fn shipped_scenes_parse() {
 #[test]
 fn bad_scenes_give_one_clear_message() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad");
-    let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
     files.sort();
     assert!(files.len() >= 12);
     for path in files {
         let text = std::fs::read_to_string(&path).unwrap();
-        let expect = text.lines().next().unwrap().strip_prefix("# expect: ").expect("expect line");
+        let expect = text
+            .lines()
+            .next()
+            .unwrap()
+            .strip_prefix("# expect: ")
+            .expect("expect line");
         let err = match fdem_scene::load(&path) {
-            Ok(_) => panic!("{}: accepted, expected an error containing {expect:?}", path.display()),
+            Ok(_) => panic!(
+                "{}: accepted, expected an error containing {expect:?}",
+                path.display()
+            ),
             Err(e) => e.to_string(),
         };
-        assert!(err.starts_with(&path.display().to_string()), "message must name the file: {err}");
-        assert!(err.contains(expect), "{}:\n  got      {err:?}\n  expected {expect:?}", path.display());
+        assert!(
+            err.starts_with(&path.display().to_string()),
+            "message must name the file: {err}"
+        );
+        assert!(
+            err.contains(expect),
+            "{}:\n  got      {err:?}\n  expected {expect:?}",
+            path.display()
+        );
         assert_eq!(err.lines().count(), 1, "one line: {err:?}");
     }
 }
 
 #[test]
 fn defaults_are_documented_values() {
-    let s = fdem_scene::parse("mem.toml", "[domain]\nwidth = 2.0\nheight = 1.0\n".into()).unwrap().scene;
+    let s = fdem_scene::parse("mem.toml", "[domain]\nwidth = 2.0\nheight = 1.0\n".into())
+        .unwrap()
+        .scene;
     assert_eq!(s.mesh.min_angle, 25.0);
     assert_eq!(s.mesh.grading, 0.3);
     assert_eq!(s.mesh_size(), 0.1);
@@ -52,8 +76,11 @@ fn defaults_are_documented_values() {
 
 #[test]
 fn every_scene_field_is_documented() {
-    let doc = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/scene.md")).unwrap();
-    let src = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("src/scene.rs")).unwrap();
+    let doc =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/scene.md"))
+            .unwrap();
+    let src = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("src/scene.rs"))
+        .unwrap();
     // Every `pub name:` field of the schema appears as `name` (or its serde rename) in the doc.
     let mut rename = None;
     for line in src.lines().map(str::trim) {
@@ -65,9 +92,14 @@ fn every_scene_field_is_documented() {
             if let Some((name, _)) = rest.split_once(':') {
                 if !name.contains(' ') && !name.contains('(') {
                     let key = rename.take().unwrap_or(name.to_string());
-                    let documented = [format!("`{key}`"), format!("[{key}]"), format!("[[{key}]]"), format!("[domain.{key}]]")]
-                        .iter()
-                        .any(|k| doc.contains(k.as_str()));
+                    let documented = [
+                        format!("`{key}`"),
+                        format!("[{key}]"),
+                        format!("[[{key}]]"),
+                        format!("[domain.{key}]]"),
+                    ]
+                    .iter()
+                    .any(|k| doc.contains(k.as_str()));
                     assert!(documented, "docs/scene.md does not document `{key}`");
                 }
             }

@@ -23,7 +23,8 @@ fn four_triangles() -> Mesh {
     m
 }
 
-const JOINTS: &str = "[joints]\ntensile_strength = 1e6\ncohesion = 1e6\nfriction_angle = 30\nGI = 1\nGII = 1\n";
+const JOINTS: &str =
+    "[joints]\ntensile_strength = 1e6\ncohesion = 1e6\nfriction_angle = 30\nGI = 1\nGII = 1\n";
 const SOLID: &str = "[solid]\ndensity = 2600\nyoung = 1e9\npoisson = 0.25\n";
 
 fn scene(extra: &str) -> fdem_scene::Scene {
@@ -42,8 +43,14 @@ fn joints_everywhere_split_every_node() {
     // Joint on edge 0–4: triangle 0 = [0,1,4] runs 4 → 0, triangle 3 = [3,0,4] runs 0 → 4.
     assert_eq!(d.joints.triangles[0], [3, 0]);
     let [a0, a1, b0, b1] = d.joints.nodes[0];
-    assert_eq!([d.node_vertex[a0 as usize], d.node_vertex[a1 as usize]], [0, 4]);
-    assert_eq!([d.node_vertex[b0 as usize], d.node_vertex[b1 as usize]], [0, 4]);
+    assert_eq!(
+        [d.node_vertex[a0 as usize], d.node_vertex[a1 as usize]],
+        [0, 4]
+    );
+    assert_eq!(
+        [d.node_vertex[b0 as usize], d.node_vertex[b1 as usize]],
+        [0, 4]
+    );
     assert!(d.triangles[3].contains(&a0) && d.triangles[0].contains(&b0));
     assert_eq!(d.nodes_of_vertex(4).len(), 4);
     assert!(d.joints.fracture.iter().all(|f| f.is_none()));
@@ -58,7 +65,13 @@ fn joints_everywhere_split_every_node() {
     assert_eq!(net.node_vertex, vec![0, 1, 2, 3, 4]);
     assert_eq!(net.edge_nodes, vec![[0, 4], [1, 4], [2, 4], [3, 4]]);
     assert!((net.edge_length[0] - 0.5f64.sqrt()).abs() < 1e-15);
-    assert_eq!(net.edge_kind[2], EdgeKind::Joint { joint: 2, preset: false });
+    assert_eq!(
+        net.edge_kind[2],
+        EdgeKind::Joint {
+            joint: 2,
+            preset: false
+        }
+    );
 }
 
 #[test]
@@ -75,7 +88,9 @@ fn no_joints_is_plain_fem() {
 fn preset_fracture_opens_a_slit_with_a_closed_tip() {
     let mut mesh = four_triangles();
     mesh.fractures = vec![vec![[0, 4]]];
-    let s = scene(&format!("{SOLID}[[fractures]]\nfrom = [0.0, 0.0]\nto = [0.5, 0.5]\n"));
+    let s = scene(&format!(
+        "{SOLID}[[fractures]]\nfrom = [0.0, 0.0]\nto = [0.5, 0.5]\n"
+    ));
     let d = Discretisation::build(&mesh, &s);
     // Vertex 0 (on the boundary, mouth of the slit) gets two nodes; the tip (4) keeps one.
     assert_eq!(d.n_nodes(), 6);
@@ -88,7 +103,13 @@ fn preset_fracture_opens_a_slit_with_a_closed_tip() {
     assert_eq!(a1, b1, "the tip node is shared");
     let net = Network::build(&mesh, &d, &s);
     assert_eq!((net.n_nodes(), net.n_edges()), (2, 1));
-    assert_eq!(net.edge_kind[0], EdgeKind::Joint { joint: 0, preset: true });
+    assert_eq!(
+        net.edge_kind[0],
+        EdgeKind::Joint {
+            joint: 0,
+            preset: true
+        }
+    );
 }
 
 #[test]
@@ -96,13 +117,23 @@ fn joint_zone_polygon_limits_joints() {
     let mesh = four_triangles();
     // The zone holds the centroids of triangles 0 (bottom) and 1 (right) only.
     let zone = "zones = [[[0.3, -0.1], [1.1, -0.1], [1.1, 0.8], [0.3, 0.1]]]\n";
-    let s = scene(&format!("{SOLID}{}", JOINTS.replace("[joints]\n", &format!("[joints]\n{zone}"))));
+    let s = scene(&format!(
+        "{SOLID}{}",
+        JOINTS.replace("[joints]\n", &format!("[joints]\n{zone}"))
+    ));
     let d = Discretisation::build(&mesh, &s);
     assert_eq!(d.in_zone, vec![true, true, false, false]);
-    assert_eq!(d.joints.vertices, vec![[1, 4]], "only the edge between the two zone triangles");
+    assert_eq!(
+        d.joints.vertices,
+        vec![[1, 4]],
+        "only the edge between the two zone triangles"
+    );
     // Vertex 1 is split; vertex 4 keeps one node: its triangles connect the other way round.
     assert_eq!(d.n_nodes(), 6);
-    assert_eq!((d.nodes_of_vertex(1).len(), d.nodes_of_vertex(4).len()), (2, 1));
+    assert_eq!(
+        (d.nodes_of_vertex(1).len(), d.nodes_of_vertex(4).len()),
+        (2, 1)
+    );
 }
 
 #[test]
@@ -133,7 +164,10 @@ pressure = 1e6
     assert_eq!(net.n_edges(), n_well_edges, "no joints: only well edges");
     assert_eq!(net.n_nodes(), n_hole + n_well_edges + 1);
     assert_eq!(net.node_hole.iter().filter(|h| h.is_some()).count(), n_hole);
-    assert!(net.edge_kind.iter().all(|k| *k == EdgeKind::Well { well: 0 }));
+    assert!(net
+        .edge_kind
+        .iter()
+        .all(|k| *k == EdgeKind::Well { well: 0 }));
     // Well edges follow the polyline from its first point.
     let first = net.node_xy[net.edge_nodes[0][0] as usize];
     assert_eq!(first, [0.6, 0.2]);
