@@ -45,6 +45,20 @@ fn size_for(n: f64) -> f64 {
     (4.0 / n).sqrt()
 }
 
+/// The benchmark solver on `threads` threads, with a small smooth velocity field so the joints
+/// work in their elastic range.
+pub fn prepare(model: &Model, threads: usize) -> Result<SolidSolver> {
+    let mut s = SolidSolver::new(model)?;
+    s.set_threads(threads)?;
+    let v: Vec<[f64; 2]> = s
+        .reference_positions()
+        .iter()
+        .map(|&[x, y]| [1e-4 * (3.0 * y).sin(), 1e-4 * (2.0 * x).cos()])
+        .collect();
+    s.set_velocities(&v)?;
+    Ok(s)
+}
+
 /// Steps per second of `s` over `steps` steps after a warm-up.
 pub fn throughput(s: &mut SolidSolver, steps: u64) -> Result<f64> {
     s.advance(5)?;
@@ -72,26 +86,20 @@ fn run(opts: &CaseOptions) -> Result<Report> {
         let (model, mesh_s) = fdem_scene::report::timed(|| jointed_square(size_for(n)));
         let model = model?;
         for &th in &threads {
-            let mut s = SolidSolver::new(&model)?;
-            s.set_threads(th)?;
-            // A small smooth velocity field so the joints work in their elastic range.
-            for i in 0..s.n_nodes() {
-                let [x, y] = s.x_ref[i];
-                s.v[i] = [1e-4 * (3.0 * y).sin(), 1e-4 * (2.0 * x).cos()];
-            }
-            let nt = s.triangles.len();
+            let mut s = prepare(&model, th)?;
+            let nt = s.n_triangles();
             let steps = ((4e7 / nt as f64) as u64).clamp(20, 5000);
             let (rate, wall) = fdem_scene::report::timed(|| throughput(&mut s, steps));
             let rate = rate?;
             rows.push(
                 Row::new()
                     .param("n_triangles", nt)
-                    .param("n_joints", s.joints.len())
+                    .param("n_joints", s.n_joints())
                     .param("n_nodes", s.n_nodes())
                     .param("threads", th)
                     .param("steps", steps)
                     .metric("triangle_steps_per_s", rate * nt as f64)
-                    .metric("joint_steps_per_s", rate * s.joints.len() as f64)
+                    .metric("joint_steps_per_s", rate * s.n_joints() as f64)
                     .metric("steps_per_s", rate)
                     .metric("mesh_s", mesh_s)
                     .wall(wall),

@@ -42,8 +42,12 @@ pub struct Boundary {
 impl Boundary {
     /// Builds the conditions of `model`. `insitu` = far-field stress [sxx, syy, sxy] applied as
     /// tractions σ₀·n on the outer boundaries that carry no explicit traction or pressure.
-    pub fn build(model: &Model, insitu: Option<[f64; 3]>) -> Result<Boundary> {
-        let disc = &model.disc;
+    /// `disc` = the discretisation the solver works on (the model's, possibly renumbered).
+    pub fn build(
+        model: &Model,
+        disc: &fdem_scene::Discretisation,
+        insitu: Option<[f64; 3]>,
+    ) -> Result<Boundary> {
         let scene = &model.scene.scene;
         let n = disc.n_nodes();
         let mut b = Boundary {

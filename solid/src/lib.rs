@@ -24,6 +24,7 @@ pub mod gather;
 pub mod joint;
 pub mod joint_element;
 pub mod material;
+pub mod ordering;
 pub mod output;
 pub mod solver;
 pub mod timestep;

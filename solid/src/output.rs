@@ -1,6 +1,8 @@
 //! VTU + PVD output of the solid (DESIGN §10): triangles with displacement, velocity, stress,
 //! principal stresses and directions; joints as line cells with damage, opening, slip, pressure
-//! and the broken flag.
+//! and the broken flag. Points and triangles are written in the solver's internal (spatially
+//! sorted) order; the fields `node_id` and `triangle_id` give the model's ids. Joint cells are in
+//! the model's joint order (= hydraulic edge order).
 
 use crate::joint::end_separation;
 use crate::solver::SolidSolver;
@@ -32,8 +34,11 @@ impl Writer {
         self.count += 1;
         let tri_name = format!("solid_{k:05}.vtu");
         let joint_name = format!("joints_{k:05}.vtu");
-        let disp = s.displacement();
-        let stress = s.element_stress();
+        let disp = s.displacement_internal();
+        let stress = s.element_stress_internal();
+        let perm = s.permutation();
+        let node_id: Vec<f64> = perm.node_order.iter().map(|&k| k as f64).collect();
+        let tri_id: Vec<f64> = perm.tri_order.iter().map(|&k| k as f64).collect();
         let mut flat = Vec::with_capacity(3 * stress.len());
         let (mut s1, mut s2) = (
             Vec::with_capacity(stress.len()),
@@ -59,8 +64,10 @@ impl Writer {
             &[
                 Field::vector("displacement", &disp),
                 Field::vector("velocity", &s.v),
+                Field::scalar("node_id", &node_id),
             ],
             &[
+                Field::scalar("triangle_id", &tri_id),
                 Field::components("stress", 3, flat),
                 Field::scalar("s1", &s1),
                 Field::scalar("s2", &s2),

@@ -64,20 +64,21 @@ pub struct SolidSolver {
     pub material: Elastic,
     pub triangle_law: TriangleLaw,
     pub joint_law: JointLaw,
-    pub triangles: Triangles,
+    pub(crate) triangles: Triangles,
     /// Joint elements in internal order (see [`Self::joint_order`]).
-    pub joints: JointElements,
-    /// Current node positions, m.
-    pub x: Vec<[f64; 2]>,
+    pub(crate) joints: JointElements,
+    /// Current node positions, m (internal node order, see [`crate::ordering`]; the public
+    /// accessors use the model's ids).
+    pub(crate) x: Vec<[f64; 2]>,
     /// Node velocities (at the half step), m/s.
-    pub v: Vec<[f64; 2]>,
+    pub(crate) v: Vec<[f64; 2]>,
     /// Reference positions of the displacement output (initial, or after in-situ relaxation), m.
-    pub x_ref: Vec<[f64; 2]>,
+    pub(crate) x_ref: Vec<[f64; 2]>,
     /// Lumped masses, kg per unit thickness.
-    pub mass: Vec<f64>,
-    pub boundary: Boundary,
+    pub(crate) mass: Vec<f64>,
+    pub(crate) boundary: Boundary,
     /// Velocity of the fixed components, m/s (0 unless prescribed with [`Self::prescribe_velocity`]).
-    pub fixed_velocity: Vec<[f64; 2]>,
+    pub(crate) fixed_velocity: Vec<[f64; 2]>,
     follow: Vec<[f64; 2]>,
     slot_force: Vec<[f64; 2]>,
     gather: Gather,
@@ -89,6 +90,8 @@ pub struct SolidSolver {
     joint_net: Vec<[u32; 2]>,
     /// Internal joint k → discretisation joint id, and the inverse.
     joint_order: Vec<u32>,
+    /// Internal node and triangle numbering ↔ the model's (see [`crate::ordering`]).
+    perm: crate::ordering::Permutation,
     joint_index: Vec<u32>,
     /// Aperture of each well edge (network edges after the joints), m.
     well_aperture: Vec<f64>,
@@ -128,7 +131,8 @@ impl SolidSolver {
                 .error("solid", "the solid solver needs a [solid] section")
         })?;
         let material = Elastic::from_scene(solid);
-        let disc = &model.disc;
+        let (renumbered, perm) = crate::ordering::renumber(&model.disc);
+        let disc = &renumbered;
         let x0 = disc.nodes.clone();
         let triangles = Triangles::new(&disc.triangles, &x0).map_err(|t| {
             Error::Other(format!(
@@ -251,7 +255,7 @@ impl SolidSolver {
                 warnings.push(format!("{over} joint(s) cannot carry the in-situ traction σ₀·n (it exceeds their strength): they start at their peak and may fail at once"));
             }
         }
-        let boundary = Boundary::build(model, insitu)?;
+        let boundary = Boundary::build(model, disc, insitu)?;
 
         let slot_nodes = triangles
             .nodes
@@ -330,6 +334,7 @@ impl SolidSolver {
             joint_net,
             joint_order,
             joint_index,
+            perm,
             well_aperture,
             well_length,
             damping: solid.damping,
@@ -423,6 +428,12 @@ impl SolidSolver {
     pub fn n_nodes(&self) -> usize {
         self.x.len()
     }
+    pub fn n_triangles(&self) -> usize {
+        self.triangles.len()
+    }
+    pub fn n_joints(&self) -> usize {
+        self.joints.len()
+    }
 
     /// Sets the fluid pressure at every hydraulic node (network order), Pa. It loads the faces of
     /// broken joints (paper eqs. 16–18) and pressurised hole walls from the next step on.
@@ -465,11 +476,11 @@ impl SolidSolver {
         self.set_pressure(&q)
     }
 
-    /// Fixes the components `mask` ([`FIX_X`] | [`FIX_Y`]) of `nodes` and moves them at
-    /// velocity `vel` (m/s): displacement-controlled loading.
+    /// Fixes the components `mask` ([`FIX_X`] | [`FIX_Y`]) of `nodes` (the model's FDEM node
+    /// ids) and moves them at velocity `vel` (m/s): displacement-controlled loading.
     pub fn prescribe_velocity(&mut self, nodes: &[u32], mask: u8, vel: [f64; 2]) {
         for &n in nodes {
-            let n = n as usize;
+            let n = self.perm.node_index[n as usize] as usize;
             self.boundary.fixed[n] |= mask;
             for k in 0..2 {
                 if mask & (1 << k) != 0 {
@@ -572,12 +583,13 @@ impl SolidSolver {
     }
 
     /// Evaluates the internal nodal forces (triangles + joints, including fluid-pressure loads
-    /// of broken joints) at the current positions without advancing: N per unit thickness. Joint
-    /// state is updated as in a step.
+    /// of broken joints) at the current positions without advancing: N per unit thickness, per
+    /// FDEM node of the model. Joint state is updated as in a step.
     pub fn internal_forces(&mut self) -> Vec<[f64; 2]> {
         self.element_pass();
         (0..self.n_nodes())
-            .map(|i| {
+            .map(|d| {
+                let i = self.perm.node_index[d] as usize;
                 let mut f = [0.0; 2];
                 for &s in self.gather.of(i) {
                     f[0] += self.slot_force[s as usize][0];
@@ -741,8 +753,15 @@ impl SolidSolver {
         a
     }
 
-    /// Cauchy stress [σxx, σyy, σxy] of every triangle, Pa (tension positive).
+    /// Cauchy stress [σxx, σyy, σxy] of every triangle of the model (its ids), Pa (tension
+    /// positive).
     pub fn element_stress(&self) -> Vec<[f64; 3]> {
+        let s = self.element_stress_internal();
+        self.perm.tri_index.iter().map(|&i| s[i as usize]).collect()
+    }
+
+    /// Cauchy stress of every triangle in internal order.
+    pub(crate) fn element_stress_internal(&self) -> Vec<[f64; 3]> {
         let t = &self.triangles;
         (0..t.len())
             .into_par_iter()
@@ -754,13 +773,13 @@ impl SolidSolver {
             .collect()
     }
 
-    /// Triangle centroids in the reference configuration, m.
+    /// Reference centroid of every triangle of the model, m.
     pub fn centroids(&self) -> Vec<[f64; 2]> {
-        self.triangles
-            .nodes
+        self.perm
+            .tri_index
             .iter()
-            .map(|n| {
-                let p = n.map(|k| self.x_ref[k as usize]);
+            .map(|&i| {
+                let p = self.triangles.nodes[i as usize].map(|k| self.x_ref[k as usize]);
                 [
                     (p[0][0] + p[1][0] + p[2][0]) / 3.0,
                     (p[0][1] + p[1][1] + p[2][1]) / 3.0,
@@ -769,13 +788,79 @@ impl SolidSolver {
             .collect()
     }
 
-    /// Displacement of every node from the reference positions, m.
+    fn by_model_node<T: Copy>(&self, a: &[T]) -> Vec<T> {
+        self.perm
+            .node_index
+            .iter()
+            .map(|&i| a[i as usize])
+            .collect()
+    }
+
+    /// Current position of every FDEM node of the model, m.
+    pub fn positions(&self) -> Vec<[f64; 2]> {
+        self.by_model_node(&self.x)
+    }
+
+    /// Velocity of every FDEM node of the model, m/s.
+    pub fn velocities(&self) -> Vec<[f64; 2]> {
+        self.by_model_node(&self.v)
+    }
+
+    /// Reference position of every FDEM node (initial, or after in-situ relaxation), m.
+    pub fn reference_positions(&self) -> Vec<[f64; 2]> {
+        self.by_model_node(&self.x_ref)
+    }
+
+    /// Lumped mass of every FDEM node, kg per unit thickness.
+    pub fn masses(&self) -> Vec<f64> {
+        self.by_model_node(&self.mass)
+    }
+
+    /// Sets the positions of all FDEM nodes (model order), m.
+    pub fn set_positions(&mut self, x: &[[f64; 2]]) -> Result<()> {
+        self.check_len("positions", x.len())?;
+        for (d, &i) in self.perm.node_index.iter().enumerate() {
+            self.x[i as usize] = x[d];
+        }
+        Ok(())
+    }
+
+    /// Sets the velocities of all FDEM nodes (model order), m/s.
+    pub fn set_velocities(&mut self, v: &[[f64; 2]]) -> Result<()> {
+        self.check_len("velocities", v.len())?;
+        for (d, &i) in self.perm.node_index.iter().enumerate() {
+            self.v[i as usize] = v[d];
+        }
+        Ok(())
+    }
+
+    fn check_len(&self, what: &str, n: usize) -> Result<()> {
+        if n == self.n_nodes() {
+            Ok(())
+        } else {
+            Err(Error::Other(format!(
+                "{what}: {n} values for {} FDEM nodes",
+                self.n_nodes()
+            )))
+        }
+    }
+
+    /// Displacement of every FDEM node of the model from its reference position, m.
     pub fn displacement(&self) -> Vec<[f64; 2]> {
+        self.by_model_node(&self.displacement_internal())
+    }
+
+    pub(crate) fn displacement_internal(&self) -> Vec<[f64; 2]> {
         self.x
             .iter()
             .zip(&self.x_ref)
             .map(|(x, r)| [x[0] - r[0], x[1] - r[1]])
             .collect()
+    }
+
+    /// The model's id of every internal node / triangle (for output).
+    pub(crate) fn permutation(&self) -> &crate::ordering::Permutation {
+        &self.perm
     }
 
     /// Elastic strain energy of the triangles (without the prestress part), J per unit thickness.
@@ -802,12 +887,13 @@ impl SolidSolver {
         parts.iter().sum()
     }
 
-    /// Total force of the slots acting on `nodes` (internal forces: triangles + joints), N. With
+    /// Total force of the slots acting on `nodes` (the model's FDEM node ids; internal forces:
+    /// triangles + joints, from the last step), N. With
     /// the nodes fixed this is minus the reaction the supports provide.
     pub fn internal_force_on(&self, nodes: &[u32]) -> [f64; 2] {
         let mut f = [0.0; 2];
         for &n in nodes {
-            for &s in self.gather.of(n as usize) {
+            for &s in self.gather.of(self.perm.node_index[n as usize] as usize) {
                 f[0] += self.slot_force[s as usize][0];
                 f[1] += self.slot_force[s as usize][1];
             }
@@ -849,9 +935,9 @@ impl SolidSolver {
         &self.joint_order
     }
 
-    /// Fixed components of each node ([`FIX_X`], [`FIX_Y`] bits).
-    pub fn fixed(&self) -> &[u8] {
-        &self.boundary.fixed
+    /// Fixed components of each FDEM node of the model ([`FIX_X`], [`FIX_Y`] bits).
+    pub fn fixed(&self) -> Vec<u8> {
+        self.by_model_node(&self.boundary.fixed)
     }
 }
 
@@ -947,5 +1033,64 @@ fn joint_pass(
             .zip(j.slip_pl.par_chunks_mut(JOINT_CHUNK))
             .enumerate()
             .for_each(body);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Runs a fully jointed 8k-triangle plate hit by a violent velocity field (joints soften and
+    /// break) on `threads` threads.
+    fn run(threads: usize) -> (Vec<[f64; 2]>, Vec<bool>, usize) {
+        let model = crate::bench::jointed_square((4.0f64 / 8000.0).sqrt()).unwrap();
+        let mut s = SolidSolver::new(&model).unwrap();
+        assert!(!s.serial, "the test must exercise the parallel path");
+        s.set_threads(threads).unwrap();
+        let v: Vec<[f64; 2]> = s
+            .reference_positions()
+            .iter()
+            .map(|&[x, y]| {
+                [
+                    20.0 * (17.0 * y).sin() * (5.0 * x).cos(),
+                    20.0 * (13.0 * x).cos(),
+                ]
+            })
+            .collect();
+        s.set_velocities(&v).unwrap();
+        s.advance(800).unwrap();
+        let a = s.apertures();
+        (s.positions(), a.broken, s.n_broken())
+    }
+
+    #[test]
+    fn results_are_bit_identical_with_1_and_2_threads() {
+        let (x1, b1, n1) = run(1);
+        let (x2, b2, n2) = run(2);
+        assert!(
+            n1 > 0,
+            "no joint broke: the test does not reach the softening branch"
+        );
+        assert_eq!(n1, n2);
+        assert_eq!(b1, b2);
+        for (p, q) in x1.iter().zip(&x2) {
+            assert_eq!(p[0].to_bits(), q[0].to_bits());
+            assert_eq!(p[1].to_bits(), q[1].to_bits());
+        }
+    }
+
+    #[test]
+    fn wrong_pressure_length_is_an_error_not_a_panic() {
+        let model = crate::bench::jointed_square(0.2).unwrap();
+        let mut s = SolidSolver::new(&model).unwrap();
+        let n = model.network.n_nodes();
+        assert!(s.set_pressure(&vec![0.0; n + 1]).is_err());
+        assert!(s.set_pressure(&vec![f64::NAN; n]).is_err());
+        let a = s.apertures();
+        assert_eq!(a.start.len(), model.network.n_edges());
+        assert!(
+            a.start.iter().chain(&a.end).all(|&v| v == 0.0),
+            "intact joints have zero aperture"
+        );
     }
 }

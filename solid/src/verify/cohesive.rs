@@ -5,7 +5,6 @@
 use super::{load, solver};
 use crate::boundary::FIX_X;
 use crate::boundary::FIX_Y;
-use crate::SolidSolver;
 use fdem_scene::report::{timed, CaseOptions, Report, Row};
 use fdem_scene::{Error, Model, Result};
 
@@ -68,21 +67,22 @@ fn boundary_nodes(model: &Model, name: &str) -> Vec<u32> {
     v
 }
 
-/// Nodes above / below the joint line (by the centroids of their triangles).
-fn halves(s: &SolidSolver, y_line: f64) -> (Vec<u32>, Vec<u32>) {
-    let mut above = vec![false; s.n_nodes()];
-    for n in &s.triangles.nodes {
-        let yc = n.iter().map(|&k| s.x_ref[k as usize][1]).sum::<f64>() / 3.0;
+/// The model's nodes above / below the joint line (by the centroids of their triangles).
+fn halves(model: &Model, y_line: f64) -> (Vec<u32>, Vec<u32>) {
+    let d = &model.disc;
+    let mut above = vec![false; d.n_nodes()];
+    for n in &d.triangles {
+        let yc = n.iter().map(|&k| d.nodes[k as usize][1]).sum::<f64>() / 3.0;
         if yc > y_line {
             for &k in n {
                 above[k as usize] = true;
             }
         }
     }
-    let up = (0..s.n_nodes() as u32)
+    let up = (0..d.n_nodes() as u32)
         .filter(|&i| above[i as usize])
         .collect();
-    let down = (0..s.n_nodes() as u32)
+    let down = (0..d.n_nodes() as u32)
         .filter(|&i| !above[i as usize])
         .collect();
     (up, down)
@@ -210,7 +210,7 @@ pub fn run_shear(opts: &CaseOptions) -> Result<Report> {
 
 fn shear(b: &Bar, sigma_n: f64, opts: &CaseOptions) -> Result<Failure> {
     let mut s = solver(&b.model, opts)?;
-    let (up, down) = halves(&s, b.y_line);
+    let (up, down) = halves(&b.model, b.y_line);
     s.prescribe_velocity(&down, FIX_X, [0.0, 0.0]);
     s.prescribe_velocity(&up, FIX_X, [0.0, 0.0]);
     // Settle the normal compression first, by dynamic relaxation near critical damping of the

@@ -30,8 +30,10 @@ pub fn run_lame(opts: &CaseOptions) -> Result<Report> {
         let (steps, ratio) = s.relax(RELAX_TOL, MAX_STEPS)?;
         Ok((
             s.element_stress(),
-            triangle_points(&s),
-            s.triangles.area.clone(),
+            triangle_points(&model),
+            (0..model.mesh.triangles.len())
+                .map(|t| model.mesh.area(t))
+                .collect::<Vec<f64>>(),
             steps,
             ratio,
         ))
@@ -100,12 +102,12 @@ pub fn run_lame(opts: &CaseOptions) -> Result<Report> {
 /// Half-width of the rings of `lame`, as a fraction of r.
 const RING: f64 = 0.1;
 
-/// Reference vertex coordinates of every triangle.
-fn triangle_points(s: &crate::SolidSolver) -> Vec<[[f64; 2]; 3]> {
-    s.triangles
-        .nodes
+/// Reference vertex coordinates of every triangle of the model.
+fn triangle_points(m: &fdem_scene::Model) -> Vec<[[f64; 2]; 3]> {
+    m.disc
+        .triangles
         .iter()
-        .map(|n| n.map(|k| s.x_ref[k as usize]))
+        .map(|n| n.map(|k| m.disc.nodes[k as usize]))
         .collect()
 }
 
@@ -180,7 +182,7 @@ pub fn run_kirsch(opts: &CaseOptions) -> Result<Report> {
     let (res, wall) = timed(|| -> Result<_> {
         let mut s = solver(&model, opts)?;
         let (steps, ratio) = s.relax(RELAX_TOL, MAX_STEPS)?;
-        Ok((s.element_stress(), triangle_points(&s), steps, ratio))
+        Ok((s.element_stress(), triangle_points(&model), steps, ratio))
     });
     let (stress, tri_pts, steps, ratio) = res?;
     let (a, c) = (hole.radius, hole.center);

@@ -106,13 +106,15 @@ pub(crate) fn measure(opts: &CaseOptions) -> Result<([f64; 4], usize)> {
 
     // 2. Fix the boundary there, perturb the interior, relax: the uniform state must come back.
     s.prescribe_velocity(&bnd, FIX_XY, [0.0, 0.0]);
-    for i in 0..s.n_nodes() {
+    let mut x = s.positions();
+    for i in 0..x.len() {
         if !on_boundary[i] {
             let k = i as f64;
-            s.x[i][0] += 1e-6 * (k * 0.7).sin();
-            s.x[i][1] += 1e-6 * (k * 1.3).cos();
+            x[i][0] += 1e-6 * (k * 0.7).sin();
+            x[i][1] += 1e-6 * (k * 1.3).cos();
         }
     }
+    s.set_positions(&x)?;
     s.relax(1e-12, 200_000)?;
     let e_relaxed = stress_err(&s);
 
