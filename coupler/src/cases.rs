@@ -6,6 +6,7 @@ use fdem_scene::report::Case;
 pub fn verify() -> Vec<Case> {
     let mut cases = Vec::new();
     cases.extend(fdem_fluid::verify_cases());
+    cases.extend(fdem_solid::verify_cases());
     cases
 }
 
@@ -13,6 +14,7 @@ pub fn verify() -> Vec<Case> {
 pub fn bench() -> Vec<Case> {
     let mut cases = Vec::new();
     cases.extend(fdem_fluid::bench_cases());
+    cases.extend(fdem_solid::bench_cases());
     cases.extend(fdem_contact::bench_cases());
     cases
 }
