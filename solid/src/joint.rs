@@ -78,6 +78,8 @@ pub struct JointLaw {
     pub dro: f64,
     /// 1/(4 f_t), 1/Pa (0 for a contact-only law).
     pub inv_4ft: f64,
+    /// 1/(4 c), 1/Pa (0 without cohesion).
+    pub inv_4c: f64,
     /// What a broken joint carries in compression.
     pub contact: bool,
 }
@@ -97,6 +99,7 @@ impl JointLaw {
             iz: z_integral(),
             dro: 0.0,
             inv_4ft: 0.0,
+            inv_4c: 0.0,
             contact,
         }
         .with_range()
@@ -106,6 +109,9 @@ impl JointLaw {
         if self.ft > 0.0 {
             self.dro = self.gi / (self.ft * self.iz);
             self.inv_4ft = 0.25 / self.ft;
+        }
+        if self.cohesion > 0.0 {
+            self.inv_4c = 0.25 / self.cohesion;
         }
         self
     }
@@ -125,6 +131,7 @@ impl JointLaw {
             iz: z_integral(),
             dro: 0.0,
             inv_4ft: 0.0,
+            inv_4c: 0.0,
             contact,
         }
     }
@@ -172,8 +179,10 @@ pub fn intact_point_k(
         } else {
             kn * o - kn * kn * o * o * law.inv_4ft
         };
+        // 1/(4 f_s): precomputed for the cohesion alone (no compression).
+        let inv_4fs = if sn == 0.0 { law.inv_4c } else { 0.25 / fs };
         let tau = if fs > 0.0 {
-            s * (kt - kt * kt * abs_s / (4.0 * fs))
+            s * (kt - kt * kt * abs_s * inv_4fs)
         } else {
             0.0
         };
@@ -238,7 +247,8 @@ pub fn frame(x: &[[f64; 2]; 4]) -> ([f64; 2], [f64; 2], f64) {
     let ex = 0.5 * (x[1][0] + x[3][0] - x[0][0] - x[2][0]);
     let ey = 0.5 * (x[1][1] + x[3][1] - x[0][1] - x[2][1]);
     let h = (ex * ex + ey * ey).sqrt();
-    let (ex, ey) = (ex / h, ey / h);
+    let ih = 1.0 / h;
+    let (ex, ey) = (ex * ih, ey * ih);
     ([ex, ey], [ey, -ex], h)
 }
 

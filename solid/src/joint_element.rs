@@ -24,6 +24,8 @@ pub struct JointElements {
     /// carries the in-situ traction σ₀·n at zero relative displacement (prestress
     /// initialisation); zero otherwise.
     pub offset: Vec<[f64; 2]>,
+    /// Some offset is non-zero (else the kernel skips reading them).
+    pub has_offset: bool,
 }
 
 impl JointElements {
@@ -43,18 +45,20 @@ pub struct JointState<'a> {
 }
 
 /// Forces of one joint on its nodes [a0, a1, b0, b1], N per unit thickness, including the
-/// pressure load when broken. Updates damage, plastic slip and the broken flag (D ≥ 1 at 2 of
+/// pressure load when broken (`pressure` is read only then; `offset` = the in-situ offsets, if
+/// any). Updates damage, plastic slip and the broken flag (D ≥ 1 at 2 of
 /// the 3 points).
 #[inline(always)]
 pub fn joint_forces(
     law: &JointLaw,
     h0: f64,
     op: f64,
-    pressure: [f64; 2],
-    offset: [f64; 2],
+    pressure: &[f64; 2],
+    offset: Option<&[f64; 2]>,
     x: &[[f64; 2]; 4],
     st: JointState,
 ) -> [[f64; 2]; 4] {
+    let offset = offset.copied().unwrap_or([0.0; 2]);
     let (e, n, h) = frame(x);
     let d0 = [x[2][0] - x[0][0], x[2][1] - x[0][1]];
     let d1 = [x[3][0] - x[1][0], x[3][1] - x[1][1]];
@@ -73,18 +77,20 @@ pub fn joint_forces(
     let mut sig = [0.0; 3];
     let mut tau = [0.0; 3];
     if *st.broken {
-        let (kn, kt) = (law.p / h0, law.pt / h0);
+        let ih = 1.0 / h0;
+        let (kn, kt) = (law.p * ih, law.pt * ih);
         for k in 0..3 {
             (sig[k], tau[k]) = broken_point(law, kn, kt, o[k], s[k], &mut st.slip_pl[k]);
         }
     } else {
-        let (kn, kt) = (law.p / h0, law.pt / h0);
+        let ih = 1.0 / h0;
+        let (kn, kt) = (law.p * ih, law.pt * ih);
         let mut failed = 0;
         for k in 0..3 {
             let (a, b, d) = intact_point_k(law, kn, kt, op, o[k], s[k]);
             sig[k] = a;
             tau[k] = b;
-            if d > st.damage[k] {
+            if d > 0.0 && d > st.damage[k] {
                 st.damage[k] = d.min(1.0);
             }
             failed += (d >= 1.0) as u32;
@@ -107,7 +113,7 @@ pub fn joint_forces(
     let fb1 = [w_end * t1[0] + w_mid * tm[0], w_end * t1[1] + w_mid * tm[1]];
     let mut f = [[-fb0[0], -fb0[1]], [-fb1[0], -fb1[1]], fb0, fb1];
     if *st.broken && (pressure[0] != 0.0 || pressure[1] != 0.0) {
-        add_pressure_load(&mut f, x, pressure, [o[0].max(0.0), o[2].max(0.0)], e);
+        add_pressure_load(&mut f, x, *pressure, [o[0].max(0.0), o[2].max(0.0)], e);
     }
     f
 }

@@ -79,7 +79,10 @@ pub struct SolidSolver {
     pub(crate) boundary: Boundary,
     /// Velocity of the fixed components, m/s (0 unless prescribed with [`Self::prescribe_velocity`]).
     pub(crate) fixed_velocity: Vec<[f64; 2]>,
-    follow: Vec<[f64; 2]>,
+    /// External load per node: dead loads plus the follower loads of the current step, N.
+    ext: Vec<[f64; 2]>,
+    /// 1/m per node.
+    inv_mass: Vec<f64>,
     slot_force: Vec<[f64; 2]>,
     gather: Gather,
     tri_flags: Vec<u8>,
@@ -251,6 +254,7 @@ impl SolidSolver {
                     joints.slip_pl[j] = [-tau * joints.h0[j] / joint_law.pt; 3];
                 }
             }
+            joints.has_offset = joints.offset.iter().any(|o| o[0] != 0.0 || o[1] != 0.0);
             if over > 0 {
                 warnings.push(format!("{over} joint(s) cannot carry the in-situ traction σ₀·n (it exceeds their strength): they start at their peak and may fail at once"));
             }
@@ -312,6 +316,8 @@ impl SolidSolver {
         }
 
         let n = x0.len();
+        let ext = boundary.dead.clone();
+        let inv_mass: Vec<f64> = mass.iter().map(|&m| 1.0 / m).collect();
         let serial = triangles.len() + joints.len() < SERIAL_BELOW;
         let mut s = SolidSolver {
             material,
@@ -326,7 +332,8 @@ impl SolidSolver {
             mass,
             boundary,
             fixed_velocity: vec![[0.0; 2]; n],
-            follow: vec![[0.0; 2]; n],
+            ext,
+            inv_mass,
             slot_force: vec![[0.0; 2]; n_slots],
             gather,
             partials: vec![[0.0; 4]; n.div_ceil(NODE_CHUNK)],
@@ -508,9 +515,21 @@ impl SolidSolver {
     }
 
     fn advance_inner(&mut self, n: u64) -> Result<()> {
-        for _ in 0..n {
-            self.step_once();
-            self.check()?;
+        for k in 0..n {
+            // The sums (kinetic energy, residual, non-finite flag) are formed on the last step of
+            // a call and on every monitoring step; the checks run there.
+            let stats = k + 1 == n || (self.steps + 1) % MONITOR_EVERY == 0;
+            self.element_pass();
+            if stats {
+                self.node_pass::<true>();
+            } else {
+                self.node_pass::<false>();
+            }
+            self.time += self.dt;
+            self.steps += 1;
+            if stats {
+                self.check()?;
+            }
         }
         Ok(())
     }
@@ -606,22 +625,14 @@ impl SolidSolver {
         self.dt = dt;
     }
 
-    /// One explicit step (no checks).
-    fn step_once(&mut self) {
-        self.element_pass();
-        self.node_pass();
-        self.time += self.dt;
-        self.steps += 1;
-    }
-
     /// Follower boundary loads and the element forces into their slots.
     fn element_pass(&mut self) {
         // External follower loads (pressurised boundaries): small, serial.
         for &i in &self.boundary.touched {
-            self.follow[i as usize] = [0.0; 2];
+            self.ext[i as usize] = self.boundary.dead[i as usize];
         }
         self.boundary
-            .add_pressure_loads(&self.x, &self.pressure, &mut self.follow);
+            .add_pressure_loads(&self.x, &self.pressure, &mut self.ext);
 
         let nt = self.triangles.len();
         let (tri_slots, joint_slots) = self.slot_force.split_at_mut(3 * nt);
@@ -648,13 +659,13 @@ impl SolidSolver {
         }
     }
 
-    fn node_pass(&mut self) {
+    fn node_pass<const STATS: bool>(&mut self) {
         let (dt, xi) = (self.dt, self.damping);
         let slots = &self.slot_force;
         let gather = &self.gather;
         let mass = &self.mass;
-        let dead = &self.boundary.dead;
-        let follow = &self.follow;
+        let inv_mass = &self.inv_mass;
+        let external = &self.ext;
         let fixed = &self.boundary.fixed;
         let fv = &self.fixed_velocity;
         let body =
@@ -662,33 +673,39 @@ impl SolidSolver {
                 let mut acc = [0.0f64; 4];
                 for k in 0..xc.len() {
                     let i = c * NODE_CHUNK + k;
-                    let ext = [dead[i][0] + follow[i][0], dead[i][1] + follow[i][1]];
+                    let ext = external[i];
                     let mut f = ext;
                     let mut scale = 0.0;
                     for &s in gather.of(i) {
                         let g = slots[s as usize];
                         f[0] += g[0];
                         f[1] += g[1];
-                        scale += g[0] * g[0] + g[1] * g[1];
+                        if STATS {
+                            scale += g[0] * g[0] + g[1] * g[1];
+                        }
                     }
-                    let m = mass[i];
+                    let im = inv_mass[i];
                     let fx = fixed[i];
                     let mut vi = vc[k];
                     for d in 0..2 {
                         if fx & (1 << d) != 0 {
                             vi[d] = fv[i][d];
                         } else {
-                            vi[d] += dt * (f[d] / m - xi * vi[d]);
-                            acc[1] += f[d] * f[d];
+                            vi[d] += dt * (f[d] * im - xi * vi[d]);
+                            if STATS {
+                                acc[1] += f[d] * f[d];
+                            }
                         }
                     }
                     vc[k] = vi;
                     xc[k][0] += dt * vi[0];
                     xc[k][1] += dt * vi[1];
-                    acc[0] += 0.5 * m * (vi[0] * vi[0] + vi[1] * vi[1]);
-                    acc[2] += ext[0] * ext[0] + ext[1] * ext[1] + scale;
-                    if !(xc[k][0].is_finite() && xc[k][1].is_finite()) {
-                        acc[3] = 1.0;
+                    if STATS {
+                        acc[0] += 0.5 * mass[i] * (vi[0] * vi[0] + vi[1] * vi[1]);
+                        acc[2] += ext[0] * ext[0] + ext[1] * ext[1] + scale;
+                        if !(xc[k][0].is_finite() && xc[k][1].is_finite()) {
+                            acc[3] = 1.0;
+                        }
                     }
                 }
                 *part = acc;
@@ -708,13 +725,15 @@ impl SolidSolver {
                 .enumerate()
                 .for_each(body);
         }
-        let mut total = [0.0; 4];
-        for p in &self.partials {
-            for k in 0..4 {
-                total[k] += p[k];
+        if STATS {
+            let mut total = [0.0; 4];
+            for p in &self.partials {
+                for k in 0..4 {
+                    total[k] += p[k];
+                }
             }
+            self.last = total;
         }
-        self.last = total;
     }
 
     /// Apertures, lengths and broken flags of every hydraulic edge, written into `out`
@@ -1005,6 +1024,7 @@ fn joint_pass(
     serial: bool,
 ) {
     let (nodes, h0, op, pressure, offset) = (&j.nodes, &j.h0, &j.op, &j.pressure, &j.offset);
+    let has_offset = j.has_offset;
     let body = |(c, (((out, broken), damage), slip)): JointChunk| {
         for k in 0..broken.len() {
             let i = c * JOINT_CHUNK + k;
@@ -1015,7 +1035,15 @@ fn joint_pass(
                 damage: &mut damage[k],
                 slip_pl: &mut slip[k],
             };
-            let f = joint_forces(law, h0[i], op[i], pressure[i], offset[i], &p, st);
+            let f = joint_forces(
+                law,
+                h0[i],
+                op[i],
+                &pressure[i],
+                has_offset.then(|| &offset[i]),
+                &p,
+                st,
+            );
             out[4 * k..4 * k + 4].copy_from_slice(&f);
         }
     };

@@ -13,7 +13,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser, Debug)]
-#[command(name = "fdem-solid", version, about = "FDEM solid solver (solid-only scenes): VTU/PVD output")]
+#[command(
+    name = "fdem-solid",
+    version,
+    about = "FDEM solid solver (solid-only scenes): VTU/PVD output"
+)]
 struct Args {
     /// Scene file (TOML).
     scene: PathBuf,
@@ -60,7 +64,9 @@ fn run(args: Args) -> Result<()> {
     }
     if let Some(p) = args.fracture_pressure {
         if !p.is_finite() {
-            return Err(Error::Other(format!("--fracture-pressure must be finite, got {p}")));
+            return Err(Error::Other(format!(
+                "--fracture-pressure must be finite, got {p}"
+            )));
         }
         solid.set_fracture_pressure(&model, p)?;
     }
@@ -71,7 +77,12 @@ fn run(args: Args) -> Result<()> {
         (None, end, _) if end > 0.0 => (end / dt).ceil() as u64,
         (None, _, n) if n > 0 => n,
         _ if args.relax.is_some() => 1_000_000,
-        _ => return Err(model.scene.error("time", "give [time] end or steps, or --steps N, or --relax TOL")),
+        _ => {
+            return Err(model.scene.error(
+                "time",
+                "give [time] end or steps, or --steps N, or --relax TOL",
+            ))
+        }
     };
     let every = match (args.output_every, scene.output.interval) {
         (Some(n), _) => n.max(1),
@@ -99,10 +110,16 @@ fn run(args: Args) -> Result<()> {
     );
     let mut writer = Writer::new(&out)?;
     writer.write(&solid)?;
-    let bar = if args.quiet { indicatif::ProgressBar::hidden() } else { indicatif::ProgressBar::new(steps) };
+    let bar = if args.quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(steps)
+    };
     bar.set_style(
-        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} steps [{elapsed_precise} < {eta_precise}] {msg}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} steps [{elapsed_precise} < {eta_precise}] {msg}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     let t0 = std::time::Instant::now();
     let mut done = 0;
@@ -111,7 +128,11 @@ fn run(args: Args) -> Result<()> {
         solid.advance(n)?;
         done += n;
         bar.set_position(done);
-        bar.set_message(format!("t = {:.3e} s, broken {}", solid.time(), solid.n_broken()));
+        bar.set_message(format!(
+            "t = {:.3e} s, broken {}",
+            solid.time(),
+            solid.n_broken()
+        ));
         if let Some(tol) = args.relax {
             if solid.residual_ratio() < tol {
                 break;
@@ -140,7 +161,11 @@ fn run(args: Args) -> Result<()> {
         "triangle_steps_per_s": solid.n_triangles() as f64 * solid.steps() as f64 / wall.max(1e-12),
     });
     let path = out.join("summary.json");
-    std::fs::write(&path, serde_json::to_string_pretty(&summary).unwrap_or_default() + "\n").map_err(|e| Error::io(&path, e))?;
+    std::fs::write(
+        &path,
+        serde_json::to_string_pretty(&summary).unwrap_or_default() + "\n",
+    )
+    .map_err(|e| Error::io(&path, e))?;
     eprintln!(
         "fdem-solid: {} steps in {:.2} s, t = {:.4e} s, {} broken joints, residual {:.2e}; wrote {} and summary.json",
         solid.steps(),
