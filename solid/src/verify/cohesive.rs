@@ -2,9 +2,10 @@
 //! displacement control; the peak stress and the dissipated energy against the joint law's
 //! strength and fracture energy.
 
-use super::{load, solver};
+use super::{load, plot, solver};
 use crate::boundary::FIX_X;
 use crate::boundary::FIX_Y;
+use fdem_plot::{Series, Style};
 use fdem_scene::report::{timed, CaseOptions, Report, Row};
 use fdem_scene::{Error, Model, Result};
 
@@ -118,7 +119,6 @@ pub fn run_tension(opts: &CaseOptions) -> Result<Report> {
     let h = b.width / b.model.disc.joints.len() as f64;
     let pre_peak = 2.0 / 3.0 * b.ft * law.peak_opening(h);
     let g = f.dissipated - pre_peak;
-    let _ = &f.curve;
     let rows = vec![Row::new()
         .param("loading_rate_m_per_s", V_TENSION)
         .param("ramp_s", RAMP)
@@ -131,7 +131,27 @@ pub fn run_tension(opts: &CaseOptions) -> Result<Report> {
         .tolerance("peak_rel", 0.02)
         .tolerance("energy_rel", 0.03)
         .wall(wall)];
-    Ok(Report::new("tension", rows, f.all_broken))
+    let mut report = Report::new("tension", rows, f.all_broken);
+    let curve: Vec<(f64, f64)> = f.curve.iter().map(|&(u, s)| (u * 1e6, s * 1e-6)).collect();
+    let umax = curve.last().map(|p| p.0).unwrap_or(1.0);
+    let series = vec![
+        Series::new("FDEM: reaction / width", curve, Style::Line, 0),
+        Series::new(
+            "f_t",
+            vec![(0.0, b.ft * 1e-6), (umax, b.ft * 1e-6)],
+            Style::Line,
+            1,
+        ),
+    ];
+    report.files.extend(plot(
+        opts,
+        "tension",
+        "tension: one joint row pulled to failure",
+        "top displacement (µm)",
+        "stress (MPa)",
+        series,
+    ));
+    Ok(report)
 }
 
 fn tension(b: &Bar, opts: &CaseOptions) -> Result<Failure> {
@@ -205,7 +225,34 @@ pub fn run_shear(opts: &CaseOptions) -> Result<Report> {
         .tolerance("peak_rel", 0.02)
         .tolerance("energy_rel", 0.03)
         .wall(wall)];
-    Ok(Report::new("shear", rows, f.all_broken))
+    let mut report = Report::new("shear", rows, f.all_broken);
+    let curve: Vec<(f64, f64)> = f.curve.iter().map(|&(u, s)| (u * 1e6, s * 1e-6)).collect();
+    let umax = curve.last().map(|p| p.0).unwrap_or(1.0);
+    let fr = sigma_n * b.tan_phi_r;
+    let series = vec![
+        Series::new("FDEM: shear reaction / width", curve, Style::Line, 0),
+        Series::new(
+            "f_s = c + σn tan φ",
+            vec![(0.0, fs * 1e-6), (umax, fs * 1e-6)],
+            Style::Line,
+            1,
+        ),
+        Series::new(
+            "f_r = σn tan φr",
+            vec![(0.0, fr * 1e-6), (umax, fr * 1e-6)],
+            Style::Line,
+            2,
+        ),
+    ];
+    report.files.extend(plot(
+        opts,
+        "shear",
+        "shear: one joint row sheared to failure (σn = 1 MPa)",
+        "slip (µm)",
+        "shear stress (MPa)",
+        series,
+    ));
+    Ok(report)
 }
 
 fn shear(b: &Bar, sigma_n: f64, opts: &CaseOptions) -> Result<Failure> {

@@ -1,6 +1,7 @@
 //! `lame` and `kirsch`: a circular hole in a large plate, pressurised or under in-situ stress.
 
-use super::{load, polar, solver};
+use super::{load, plot, polar, solver};
+use fdem_plot::{Series, Style};
 use fdem_scene::report::{timed, CaseOptions, Report, Row};
 use fdem_scene::{Error, Result};
 
@@ -48,6 +49,7 @@ pub fn run_lame(opts: &CaseOptions) -> Result<Report> {
     };
     let mut rows = vec![];
     let mut worst = (0.0f64, 0.0f64);
+    let mut ring = vec![];
     for k in 0..6 {
         let r = a * (1.5 + 0.5 * k as f64);
         let (mut num, mut ana, mut w) = ([0.0; 2], [0.0; 2], 0.0);
@@ -74,6 +76,7 @@ pub fn run_lame(opts: &CaseOptions) -> Result<Report> {
         let e_rr = (num[0] - ana[0]).abs() / ana[0].abs();
         let e_tt = (num[1] - ana[1]).abs() / ana[1].abs();
         worst = (worst.0.max(e_rr), worst.1.max(e_tt));
+        ring.push((r / a, num[0] / w / p, num[1] / w / p));
         rows.push(
             Row::new()
                 .param("r_over_a", (r / a * 100.0).round() / 100.0)
@@ -96,7 +99,38 @@ pub fn run_lame(opts: &CaseOptions) -> Result<Report> {
             .tolerance("stt_rel_max", 0.03)
             .wall(wall),
     );
-    Ok(Report::new("lame", rows, ratio < 10.0 * RELAX_TOL))
+    let mut report = Report::new("lame", rows, ratio < 10.0 * RELAX_TOL);
+    let curve = |sign: f64| {
+        (0..=60)
+            .map(|i| 1.2 + 3.0 * i as f64 / 60.0)
+            .map(|r| (r, sign / (r * r)))
+            .collect::<Vec<_>>()
+    };
+    let series = vec![
+        Series::new("σ_θθ/P Lamé", curve(1.0), Style::Line, 1),
+        Series::new("σ_rr/P Lamé", curve(-1.0), Style::Line, 2),
+        Series::new(
+            "σ_θθ/P FDEM (ring means)",
+            ring.iter().map(|r| (r.0, r.2)).collect(),
+            Style::Points,
+            1,
+        ),
+        Series::new(
+            "σ_rr/P FDEM (ring means)",
+            ring.iter().map(|r| (r.0, r.1)).collect(),
+            Style::Points,
+            2,
+        ),
+    ];
+    report.files.extend(plot(
+        opts,
+        "lame",
+        "lame: pressurised hole",
+        "r / a",
+        "stress / P",
+        series,
+    ));
+    Ok(report)
 }
 
 /// Half-width of the rings of `lame`, as a fraction of r.

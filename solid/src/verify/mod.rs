@@ -95,3 +95,34 @@ pub fn test_options(threads: usize) -> CaseOptions {
         threads,
     }
 }
+
+/// Writes `out_dir/solid_NAME.png`; returns the path written (a plot that cannot be drawn is
+/// reported on stderr and skipped: it must not fail a verification).
+pub(crate) fn plot(
+    opts: &CaseOptions,
+    name: &str,
+    title: &str,
+    x: &str,
+    y: &str,
+    series: Vec<fdem_plot::Series>,
+) -> Option<String> {
+    let path = opts.out_dir.join(format!("solid_{name}.png"));
+    if let Err(e) = std::fs::create_dir_all(&opts.out_dir) {
+        eprintln!("fdem-solid: cannot create {}: {e}", opts.out_dir.display());
+        return None;
+    }
+    let p = fdem_plot::Plot {
+        title: title.into(),
+        x_label: x.into(),
+        y_label: y.into(),
+        series,
+        ..Default::default()
+    };
+    match fdem_plot::save_png(&p, &path, (800, 500)) {
+        Ok(()) => Some(path.display().to_string()),
+        Err(e) => {
+            eprintln!("fdem-solid: plot skipped: {e}");
+            None
+        }
+    }
+}

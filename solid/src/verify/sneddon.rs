@@ -1,6 +1,7 @@
 //! `sneddon`: a pressurised preset crack; opening against w(s) = 4(1−ν²)p/E · √(L²/4 − s²).
 
-use super::{load, solver};
+use super::{load, plot, solver};
+use fdem_plot::{Series, Style};
 use fdem_scene::report::{timed, CaseOptions, Report, Row};
 use fdem_scene::{Error, Result};
 
@@ -64,7 +65,6 @@ pub fn run(opts: &CaseOptions) -> Result<Report> {
             count += 1;
         }
     }
-    let _ = profile;
     let rows = vec![Row::new()
         .param("n_triangles", model.disc.triangles.len())
         .param("elements_along_crack", n_elems)
@@ -75,11 +75,35 @@ pub fn run(opts: &CaseOptions) -> Result<Report> {
         .error("l2_rel", (l2n / l2d).sqrt())
         .tolerance("max_rel", 0.03)
         .wall(wall)];
-    Ok(Report::new(
+    let mut report = Report::new("sneddon", rows, n_elems >= 40 && ratio < 10.0 * RELAX_TOL);
+    profile.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let fine: Vec<(f64, f64)> = (0..=200)
+        .map(|i| {
+            let s = -0.5 * len + len * i as f64 / 200.0;
+            (
+                s / len,
+                coef * (0.25 * len * len - s * s).max(0.0).sqrt() * 1e6,
+            )
+        })
+        .collect();
+    let series = vec![
+        Series::new("Sneddon 4(1−ν²)p/E √(L²/4 − s²)", fine, Style::Line, 1),
+        Series::new(
+            "FDEM (vertex openings)",
+            profile.iter().map(|p| (p.0 / len, p.1 * 1e6)).collect(),
+            Style::Points,
+            0,
+        ),
+    ];
+    report.files.extend(plot(
+        opts,
         "sneddon",
-        rows,
-        n_elems >= 40 && ratio < 10.0 * RELAX_TOL,
-    ))
+        "sneddon: pressurised crack, 60 elements",
+        "s / L",
+        "opening (µm)",
+        series,
+    ));
+    Ok(report)
 }
 
 #[cfg(test)]
