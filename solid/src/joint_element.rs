@@ -187,3 +187,31 @@ pub fn insitu_offset(
     };
     ([o, s], over)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pressure_load_matches_paper_eqs_16_to_18() {
+        // A horizontal broken joint of length 2 opened by 1e-3: face A above (nodes a0, a1), B below.
+        let x = [[0.0, 0.0005], [2.0, 0.0005], [0.0, -0.0005], [2.0, -0.0005]];
+        let (e, n, _) = frame(&x);
+        assert_eq!(n, [0.0, -1.0]);
+        let (pi, pj) = (3.0e6, 1.0e6);
+        let aperture = [1e-3, 1e-3];
+        let mut f = [[0.0; 2]; 4];
+        add_pressure_load(&mut f, &x, [pi, pj], aperture, e);
+        let l = 2.0;
+        // Normal: A pushed up (+y), B down, p_i l/3 + p_j l/6 at the v0 end, p_i l/6 + p_j l/3 at v1.
+        assert!((f[0][1] - (pi * l / 3.0 + pj * l / 6.0)).abs() < 1e-6);
+        assert!((f[1][1] - (pi * l / 6.0 + pj * l / 3.0)).abs() < 1e-6);
+        assert!((f[2][1] + (pi * l / 3.0 + pj * l / 6.0)).abs() < 1e-6);
+        // Total normal force per face (eq. 16): (p_i + p_j)/2 · l.
+        assert!((f[0][1] + f[1][1] - 0.5 * (pi + pj) * l).abs() < 1e-6);
+        // Shear (p_i − p_j) δ/4 per node along the flow (v0 → v1 = +x), (p_i − p_j) δ/2 per face.
+        for k in 0..4 {
+            assert!((f[k][0] - (pi - pj) * 1e-3 / 4.0).abs() < 1e-9, "{f:?}");
+        }
+    }
+}

@@ -1121,4 +1121,67 @@ mod tests {
             "intact joints have zero aperture"
         );
     }
+
+    const CRACK: &str = r#"
+[domain]
+width = 1.0
+height = 1.0
+[mesh]
+size = 0.1
+size_near = 0.02
+[solid]
+density = 2500.0
+young = 10.0e9
+poisson = 0.25
+damping = 1000.0
+[[fractures]]
+from = [0.3, 0.5]
+to = [0.7, 0.5]
+PRESSURE
+[[wells]]
+points = [[0.1, 0.1], [0.1, 0.3]]
+aperture = 0.02
+"#;
+
+    #[test]
+    fn network_pressure_loads_like_the_scene_fracture_pressure_and_wells_report_their_aperture() {
+        let with =
+            crate::verify::inline("a", &CRACK.replace("PRESSURE", "pressure = 2.0e6")).unwrap();
+        let without = crate::verify::inline("b", &CRACK.replace("PRESSURE", "")).unwrap();
+        let mut a = SolidSolver::new(&with).unwrap();
+        let mut b = SolidSolver::new(&without).unwrap();
+        let mut p = vec![0.0; without.network.n_nodes()];
+        for (j, f) in without.disc.joints.fracture.iter().enumerate() {
+            if f.is_some() {
+                for v in without.disc.joints.vertices[j] {
+                    let node = without
+                        .network
+                        .node_vertex
+                        .iter()
+                        .position(|&w| w == v)
+                        .unwrap();
+                    p[node] = 2.0e6;
+                }
+            }
+        }
+        b.set_pressure(&p).unwrap();
+        a.advance(300).unwrap();
+        b.advance(300).unwrap();
+        assert_eq!(a.positions(), b.positions());
+        let ap = a.apertures();
+        let nj = with.disc.joints.len();
+        assert_eq!(ap.start.len(), with.network.n_edges());
+        assert!(
+            ap.start[..nj].iter().any(|&w| w > 0.0),
+            "the pressurised crack must open"
+        );
+        assert!(
+            ap.broken[..nj].iter().all(|&b| b),
+            "preset joints are broken"
+        );
+        assert!(nj < ap.start.len());
+        for e in nj..ap.start.len() {
+            assert_eq!((ap.start[e], ap.end[e], ap.broken[e]), (0.02, 0.02, true));
+        }
+    }
 }
