@@ -102,6 +102,55 @@ mod tests {
     }
 
     #[test]
+    fn element_viscosity_damps_vibration_and_shortens_the_step() {
+        let plain = inline("plain", SCENE).unwrap();
+        let text = format!("{}\nviscous = 0.2\n", SCENE.trim_end());
+        let viscous = inline("viscous", &text).unwrap();
+        let a = crate::SolidSolver::new(&plain).unwrap();
+        let mut b = crate::SolidSolver::new(&viscous).unwrap();
+        let ratio = b.critical_step().dt / a.critical_step().dt;
+        assert!(
+            (ratio - ((1.0f64 + 0.04).sqrt() - 0.2)).abs() < 1e-12,
+            "{ratio}"
+        );
+        let v: Vec<[f64; 2]> = b
+            .reference_positions()
+            .iter()
+            .map(|&[x, y]| [0.1 * (9.0 * y).sin(), 0.1 * (7.0 * x).cos()])
+            .collect();
+        b.set_velocities(&v).unwrap();
+        b.advance(1).unwrap();
+        let e0 = b.kinetic_energy() + b.strain_energy();
+        b.advance(4000).unwrap();
+        let e1 = b.kinetic_energy() + b.strain_energy();
+        assert!(
+            e1 < 0.9 * e0,
+            "viscous damping removed too little energy: {e0} → {e1}"
+        );
+    }
+
+    #[test]
+    fn divergence_is_an_error_that_names_the_cure() {
+        let model = inline("dt", super::super::patch::JOINTED).unwrap();
+        let mut s = crate::SolidSolver::new(&model).unwrap();
+        let dt = 4.0 * s.critical_step().dt;
+        s.force_dt(dt);
+        let v: Vec<[f64; 2]> = (0..s.n_nodes())
+            .map(|i| [1e-3 * ((i * 7919) % 13) as f64, 0.0])
+            .collect();
+        s.set_velocities(&v).unwrap();
+        let msg = s
+            .advance(5000)
+            .err()
+            .expect("4× the critical step must diverge")
+            .to_string();
+        assert!(
+            msg.contains("diverged") && msg.contains("solid.dt"),
+            "{msg}"
+        );
+    }
+
+    #[test]
     fn critical_step_estimate_is_safe_and_not_far_off() {
         assert!(stable_at(0.99), "unstable below the estimate");
         assert!(
