@@ -81,6 +81,10 @@ pub struct SolidSolver {
     pub(crate) fixed_velocity: Vec<[f64; 2]>,
     /// External load per node: dead loads plus the follower loads of the current step, N.
     ext: Vec<[f64; 2]>,
+    /// The nodes that can carry an external load (dead or follower), ascending, and where each
+    /// node chunk's entries start in it: the node pass reads `ext` only there.
+    loaded: Vec<u32>,
+    loaded_start: Vec<u32>,
     /// 1/m per node.
     inv_mass: Vec<f64>,
     slot_force: Vec<[f64; 2]>,
@@ -317,6 +321,15 @@ impl SolidSolver {
 
         let n = x0.len();
         let ext = boundary.dead.clone();
+        let mut loaded: Vec<u32> = (0..n as u32)
+            .filter(|&i| ext[i as usize] != [0.0; 2])
+            .chain(boundary.touched.iter().copied())
+            .collect();
+        loaded.sort_unstable();
+        loaded.dedup();
+        let loaded_start: Vec<u32> = (0..n.div_ceil(NODE_CHUNK) + 1)
+            .map(|c| loaded.partition_point(|&i| (i as usize) < c * NODE_CHUNK) as u32)
+            .collect();
         let inv_mass: Vec<f64> = mass.iter().map(|&m| 1.0 / m).collect();
         let serial = triangles.len() + joints.len() < SERIAL_BELOW;
         let mut s = SolidSolver {
@@ -333,6 +346,8 @@ impl SolidSolver {
             boundary,
             fixed_velocity: vec![[0.0; 2]; n],
             ext,
+            loaded,
+            loaded_start,
             inv_mass,
             slot_force: vec![[0.0; 2]; n_slots],
             gather,
@@ -666,14 +681,21 @@ impl SolidSolver {
         let mass = &self.mass;
         let inv_mass = &self.inv_mass;
         let external = &self.ext;
+        let (loaded, loaded_start) = (&self.loaded, &self.loaded_start);
         let fixed = &self.boundary.fixed;
         let fv = &self.fixed_velocity;
         let body =
             |(c, ((xc, vc), part)): (usize, ((&mut [[f64; 2]], &mut [[f64; 2]]), &mut Partial))| {
                 let mut acc = [0.0f64; 4];
+                let (mut next, end) = (loaded_start[c] as usize, loaded_start[c + 1] as usize);
                 for k in 0..xc.len() {
                     let i = c * NODE_CHUNK + k;
-                    let ext = external[i];
+                    let ext = if next < end && loaded[next] as usize == i {
+                        next += 1;
+                        external[i]
+                    } else {
+                        [0.0; 2]
+                    };
                     let mut f = ext;
                     let mut scale = 0.0;
                     for &s in gather.of(i) {
