@@ -75,7 +75,7 @@ impl Boundary {
         let mut hole_pressure: std::collections::BTreeMap<String, f64> = Default::default();
         for (i, bc) in scene.boundary.iter().enumerate() {
             let faces = faces_of(i, &bc.edge)?;
-            let mask = (bc.fix_x as u8) * FIX_X | (bc.fix_y as u8) * FIX_Y;
+            let mask = ((bc.fix_x as u8) * FIX_X) | ((bc.fix_y as u8) * FIX_Y);
             for f in faces {
                 for &nd in &f.nodes {
                     b.fixed[nd as usize] |= mask;

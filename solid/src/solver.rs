@@ -59,6 +59,12 @@ pub struct Snapshot {
 /// (|f_ext|² + Σ |element slot force|²), non-finite flag].
 type Partial = [f64; 4];
 
+/// One chunk of the node pass: (chunk index, ((positions, velocities), partial sums)).
+type NodeChunk<'a> = (
+    usize,
+    ((&'a mut [[f64; 2]], &'a mut [[f64; 2]]), &'a mut Partial),
+);
+
 /// The solid solver of one scene.
 pub struct SolidSolver {
     pub material: Elastic,
@@ -95,6 +101,10 @@ pub struct SolidSolver {
     pressure: Vec<f64>,
     /// Network node of each joint end (v0, v1).
     joint_net: Vec<[u32; 2]>,
+    /// Network node of each (internal) FDEM node, or `u32::MAX`.
+    node_net: Vec<u32>,
+    /// Element viscous damping ratio ζ at ω_max.
+    zeta: f64,
     /// Internal joint k → discretisation joint id, and the inverse.
     joint_order: Vec<u32>,
     /// Internal node and triangle numbering ↔ the model's (see [`crate::ordering`]).
@@ -217,6 +227,11 @@ impl SolidSolver {
         for (i, &v) in model.network.node_vertex.iter().enumerate() {
             net_of_vertex[v as usize] = i as u32;
         }
+        let node_net: Vec<u32> = disc
+            .node_vertex
+            .iter()
+            .map(|&v| net_of_vertex[v as usize])
+            .collect();
         let joint_net: Vec<[u32; 2]> = joint_order
             .iter()
             .map(|&j| disc.joints.vertices[j as usize].map(|k| net_of_vertex[k as usize]))
@@ -354,6 +369,8 @@ impl SolidSolver {
             partials: vec![[0.0; 4]; n.div_ceil(NODE_CHUNK)],
             pressure: vec![0.0; model.network.n_nodes()],
             joint_net,
+            node_net,
+            zeta,
             joint_order,
             joint_index,
             perm,
@@ -439,6 +456,54 @@ impl SolidSolver {
     pub fn critical_step(&self) -> CriticalStep {
         self.critical
     }
+    /// The critical step when extra normal springs act between the fracture faces at the
+    /// hydraulic nodes: `k[i]` (N/m per unit thickness, ≥ 0) at network node i, e.g. the fluid
+    /// stiffness k_f ≈ K_w l/δ of a saturated node (DESIGN §7). Bound (Weyl + Gershgorin): a
+    /// spring between two faces adds at most 2 k_i / m to the row of each FDEM node at node i, so
+    /// ω² ≤ ω²_solid + maxᵢ 2 k_i / m. Returns Δt_crit, s (the viscous factor included).
+    pub fn critical_step_with(&self, k: &[f64]) -> Result<f64> {
+        if k.len() != self.pressure.len() {
+            return Err(Error::Other(format!(
+                "stiffness array has {} values but the network has {} nodes",
+                k.len(),
+                self.pressure.len()
+            )));
+        }
+        if let Some(i) = k.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
+            return Err(Error::Other(format!(
+                "stiffness at network node {i} must be finite and ≥ 0, got {}",
+                k[i]
+            )));
+        }
+        let mut extra = 0.0f64;
+        for (i, &net) in self.node_net.iter().enumerate() {
+            if net != u32::MAX {
+                extra = extra.max(2.0 * k[net as usize] * self.inv_mass[i]);
+            }
+        }
+        let omega = (self.critical.omega_max.powi(2) + extra).sqrt();
+        Ok(2.0 / omega * ((1.0 + self.zeta * self.zeta).sqrt() - self.zeta))
+    }
+
+    /// Changes the time step, s; it must not exceed the solid's critical step (for a coupled
+    /// step including fluid stiffness use [`Self::critical_step_with`]).
+    pub fn set_dt(&mut self, dt: f64) -> Result<()> {
+        if !(dt > 0.0 && dt <= self.critical.dt) {
+            return Err(Error::Other(format!(
+                "time step {dt:e} s must be positive and at most the critical step {:e} s",
+                self.critical.dt
+            )));
+        }
+        if self.damping * dt >= 1.0 {
+            return Err(Error::Other(format!(
+                "ξ·Δt = {} ≥ 1: lower solid.damping or the step",
+                self.damping * dt
+            )));
+        }
+        self.dt = dt;
+        Ok(())
+    }
+
     /// Simulated time, s.
     pub fn time(&self) -> f64 {
         self.time
@@ -684,54 +749,53 @@ impl SolidSolver {
         let (loaded, loaded_start) = (&self.loaded, &self.loaded_start);
         let fixed = &self.boundary.fixed;
         let fv = &self.fixed_velocity;
-        let body =
-            |(c, ((xc, vc), part)): (usize, ((&mut [[f64; 2]], &mut [[f64; 2]]), &mut Partial))| {
-                let mut acc = [0.0f64; 4];
-                let (mut next, end) = (loaded_start[c] as usize, loaded_start[c + 1] as usize);
-                for k in 0..xc.len() {
-                    let i = c * NODE_CHUNK + k;
-                    let ext = if next < end && loaded[next] as usize == i {
-                        next += 1;
-                        external[i]
-                    } else {
-                        [0.0; 2]
-                    };
-                    let mut f = ext;
-                    let mut scale = 0.0;
-                    for &s in gather.of(i) {
-                        let g = slots[s as usize];
-                        f[0] += g[0];
-                        f[1] += g[1];
-                        if STATS {
-                            scale += g[0] * g[0] + g[1] * g[1];
-                        }
-                    }
-                    let im = inv_mass[i];
-                    let fx = fixed[i];
-                    let mut vi = vc[k];
-                    for d in 0..2 {
-                        if fx & (1 << d) != 0 {
-                            vi[d] = fv[i][d];
-                        } else {
-                            vi[d] += dt * (f[d] * im - xi * vi[d]);
-                            if STATS {
-                                acc[1] += f[d] * f[d];
-                            }
-                        }
-                    }
-                    vc[k] = vi;
-                    xc[k][0] += dt * vi[0];
-                    xc[k][1] += dt * vi[1];
+        let body = |(c, ((xc, vc), part)): NodeChunk| {
+            let mut acc = [0.0f64; 4];
+            let (mut next, end) = (loaded_start[c] as usize, loaded_start[c + 1] as usize);
+            for k in 0..xc.len() {
+                let i = c * NODE_CHUNK + k;
+                let ext = if next < end && loaded[next] as usize == i {
+                    next += 1;
+                    external[i]
+                } else {
+                    [0.0; 2]
+                };
+                let mut f = ext;
+                let mut scale = 0.0;
+                for &s in gather.of(i) {
+                    let g = slots[s as usize];
+                    f[0] += g[0];
+                    f[1] += g[1];
                     if STATS {
-                        acc[0] += 0.5 * mass[i] * (vi[0] * vi[0] + vi[1] * vi[1]);
-                        acc[2] += ext[0] * ext[0] + ext[1] * ext[1] + scale;
-                        if !(xc[k][0].is_finite() && xc[k][1].is_finite()) {
-                            acc[3] = 1.0;
+                        scale += g[0] * g[0] + g[1] * g[1];
+                    }
+                }
+                let im = inv_mass[i];
+                let fx = fixed[i];
+                let mut vi = vc[k];
+                for d in 0..2 {
+                    if fx & (1 << d) != 0 {
+                        vi[d] = fv[i][d];
+                    } else {
+                        vi[d] += dt * (f[d] * im - xi * vi[d]);
+                        if STATS {
+                            acc[1] += f[d] * f[d];
                         }
                     }
                 }
-                *part = acc;
-            };
+                vc[k] = vi;
+                xc[k][0] += dt * vi[0];
+                xc[k][1] += dt * vi[1];
+                if STATS {
+                    acc[0] += 0.5 * mass[i] * (vi[0] * vi[0] + vi[1] * vi[1]);
+                    acc[2] += ext[0] * ext[0] + ext[1] * ext[1] + scale;
+                    if !(xc[k][0].is_finite() && xc[k][1].is_finite()) {
+                        acc[3] = 1.0;
+                    }
+                }
+            }
+            *part = acc;
+        };
         if self.serial {
             self.x
                 .chunks_mut(NODE_CHUNK)
@@ -1127,6 +1191,22 @@ mod tests {
             assert_eq!(p[0].to_bits(), q[0].to_bits());
             assert_eq!(p[1].to_bits(), q[1].to_bits());
         }
+    }
+
+    #[test]
+    fn fluid_stiffness_shortens_the_critical_step() {
+        let model = crate::bench::jointed_square(0.2).unwrap();
+        let mut s = SolidSolver::new(&model).unwrap();
+        let n = model.network.n_nodes();
+        let base = s.critical_step().dt;
+        assert_eq!(s.critical_step_with(&vec![0.0; n]).unwrap(), base);
+        // DESIGN §7: K_w l/δ = 2.2e9 × 0.2 / 5e-5 = 8.8e12 N/m, far stiffer than the joints.
+        let stiff = s.critical_step_with(&vec![8.8e12; n]).unwrap();
+        assert!(stiff < 0.5 * base, "{stiff} vs {base}");
+        assert!(s.critical_step_with(&vec![-1.0; n]).is_err());
+        assert!(s.set_dt(2.0 * base).is_err());
+        s.set_dt(0.5 * stiff).unwrap();
+        assert_eq!(s.dt(), 0.5 * stiff);
     }
 
     #[test]

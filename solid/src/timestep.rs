@@ -12,6 +12,7 @@
 //! - a second bound is Gershgorin's theorem on the assembled system (triangle and joint rows
 //!   together, maxᵢ Σⱼ |K_ij| / m_i), tighter on graded meshes where a node's mass averages over
 //!   its elements. The smaller bound is used.
+//!
 //! Element viscosity of damping ratio ζ at ω_max shortens the step to Δt_crit (√(1+ζ²) − ζ).
 
 use crate::joint::JointLaw;
