@@ -1,0 +1,296 @@
+//! The FDEM solid solver: explicit central differences with mass-proportional damping
+//! (paper eqs. 1–2): v ← v + Δt (f/m − ξ v), x ← x + Δt v, with f = internal (triangles,
+//! joints) + external (boundary, fluid) nodal forces.
+//!
+//! One step is three passes, each parallel over fixed-size chunks (rayon): (1) every triangle
+//! and every joint writes its nodal forces into its own slots; (2) every node gathers its slots
+//! in a fixed order, adds its external load and is integrated. No floating-point value is ever
+//! accumulated by two threads, and every reduction (kinetic energy, residual) sums fixed chunks
+//! in a fixed order, so results are bit-identical for any thread count. A step allocates nothing.
+//!
+//! Files: this one holds the state and the inputs (pressures, loading, time step); `build.rs`
+//! the construction from a scene, `step.rs` the time stepping and its kernels, `fields.rs`
+//! the outputs (apertures, stresses, positions, energies, checkpoints).
+
+mod build;
+mod fields;
+mod step;
+#[cfg(test)]
+mod tests;
+
+use crate::boundary::Boundary;
+pub use crate::boundary::FIX_XY;
+pub use crate::boundary::{FIX_X, FIX_Y};
+use crate::gather::Gather;
+use crate::joint::{end_separation, frame, JointLaw};
+use crate::joint_element::{insitu_offset, joint_forces, JointElements, JointState};
+use crate::material::Elastic;
+use crate::timestep::{critical_step, CriticalStep};
+use crate::triangle::{self, TriangleLaw, Triangles};
+use fdem_scene::network::EdgeKind;
+use fdem_scene::scene::{ContactMode, InSituInit, TimeStep};
+use fdem_scene::{Error, Model, Result};
+use rayon::prelude::*;
+
+const TRI_CHUNK: usize = 1024;
+const JOINT_CHUNK: usize = 1024;
+const NODE_CHUNK: usize = 2048;
+/// Below this many elements (triangles + joints) a step runs on the calling thread: the work is
+/// too small to pay for a parallel split. The arithmetic is the same either way.
+const SERIAL_BELOW: usize = 4096;
+
+/// Apertures and lengths of every hydraulic edge: the solid → fluid half of the coupling
+/// interface (DESIGN §7). Index = network edge id.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Apertures {
+    /// Mechanical aperture max(opening, 0) at the edge's first / second node, m (0 for unbroken
+    /// joints; the well's aperture for well edges).
+    pub start: Vec<f64>,
+    pub end: Vec<f64>,
+    /// Current length, m (joint midline; initial length for well edges).
+    pub length: Vec<f64>,
+    /// Broken (flowing) edge: broken joints and all well edges.
+    pub broken: Vec<bool>,
+}
+
+/// A copy of the evolving state, for checkpoints of implicit coupling.
+#[derive(Debug, Clone)]
+pub struct Snapshot {
+    x: Vec<[f64; 2]>,
+    v: Vec<[f64; 2]>,
+    broken: Vec<bool>,
+    damage: Vec<[f64; 3]>,
+    slip_pl: Vec<[f64; 3]>,
+    time: f64,
+    steps: u64,
+}
+
+/// Per-chunk sums of the node pass: [kinetic energy, |residual|² on free dofs, force scale²
+/// (|f_ext|² + Σ |element slot force|²), non-finite flag].
+type Partial = [f64; 4];
+
+/// One chunk of the node pass: (chunk index, ((positions, velocities), partial sums)).
+type NodeChunk<'a> = (
+    usize,
+    ((&'a mut [[f64; 2]], &'a mut [[f64; 2]]), &'a mut Partial),
+);
+
+/// The solid solver of one scene.
+pub struct SolidSolver {
+    pub material: Elastic,
+    pub triangle_law: TriangleLaw,
+    pub joint_law: JointLaw,
+    pub(crate) triangles: Triangles,
+    /// Joint elements in internal order (see [`Self::joint_order`]).
+    pub(crate) joints: JointElements,
+    /// Current node positions, m (internal node order, see [`crate::ordering`]; the public
+    /// accessors use the model's ids).
+    pub(crate) x: Vec<[f64; 2]>,
+    /// Node velocities (at the half step), m/s.
+    pub(crate) v: Vec<[f64; 2]>,
+    /// Reference positions of the displacement output (initial, or after in-situ relaxation), m.
+    pub(crate) x_ref: Vec<[f64; 2]>,
+    /// Lumped masses, kg per unit thickness.
+    pub(crate) mass: Vec<f64>,
+    pub(crate) boundary: Boundary,
+    /// Velocity of the fixed components, m/s (0 unless prescribed with [`Self::prescribe_velocity`]).
+    pub(crate) fixed_velocity: Vec<[f64; 2]>,
+    /// External load per node: dead loads plus the follower loads of the current step, N.
+    ext: Vec<[f64; 2]>,
+    /// The nodes that can carry an external load (dead or follower), ascending, and where each
+    /// node chunk's entries start in it: the node pass reads `ext` only there.
+    loaded: Vec<u32>,
+    loaded_start: Vec<u32>,
+    /// 1/m per node.
+    inv_mass: Vec<f64>,
+    slot_force: Vec<[f64; 2]>,
+    gather: Gather,
+    tri_flags: Vec<u8>,
+    partials: Vec<Partial>,
+    /// Fluid pressure at each network node, Pa.
+    pressure: Vec<f64>,
+    /// Network node of each joint end (v0, v1).
+    joint_net: Vec<[u32; 2]>,
+    /// Network node of each (internal) FDEM node, or `u32::MAX`.
+    node_net: Vec<u32>,
+    /// Element viscous damping ratio ζ at ω_max.
+    zeta: f64,
+    /// Internal joint k → discretisation joint id, and the inverse.
+    joint_order: Vec<u32>,
+    /// Internal node and triangle numbering ↔ the model's (see [`crate::ordering`]).
+    perm: crate::ordering::Permutation,
+    joint_index: Vec<u32>,
+    /// Aperture of each well edge (network edges after the joints), m.
+    well_aperture: Vec<f64>,
+    well_length: Vec<f64>,
+    /// Mass-proportional damping ξ, 1/s.
+    pub damping: f64,
+    dt: f64,
+    critical: CriticalStep,
+    time: f64,
+    steps: u64,
+    last: Partial,
+    monitor: Monitor,
+    pool: Option<rayon::ThreadPool>,
+    serial: bool,
+    /// Non-fatal notes about the scene (printed by the executable).
+    pub warnings: Vec<String>,
+}
+
+/// Divergence detection: kinetic energy growing by more than 10× per check window, five windows
+/// in a row, is an instability (a physical transient grows polynomially, not exponentially).
+#[derive(Debug, Clone, Default)]
+struct Monitor {
+    last_ke: f64,
+    growth_windows: u32,
+}
+
+const MONITOR_EVERY: u64 = 200;
+
+impl SolidSolver {
+    /// Runs the steps inside a local pool of `threads` threads (0 = the global rayon pool).
+    pub fn set_threads(&mut self, threads: usize) -> Result<()> {
+        self.pool = if threads == 0 {
+            None
+        } else {
+            Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .map_err(|e| {
+                        Error::Other(format!("cannot start {threads} solver threads: {e}"))
+                    })?,
+            )
+        };
+        Ok(())
+    }
+
+    /// Time step Δt, s.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+    /// The critical-step estimate.
+    pub fn critical_step(&self) -> CriticalStep {
+        self.critical
+    }
+    /// The critical step when extra normal springs act between the fracture faces at the
+    /// hydraulic nodes: `k[i]` (N/m per unit thickness, ≥ 0) at network node i, e.g. the fluid
+    /// stiffness k_f ≈ K_w l/δ of a saturated node (DESIGN §7). Bound (Weyl + Gershgorin): a
+    /// spring between two faces adds at most 2 k_i / m to the row of each FDEM node at node i, so
+    /// ω² ≤ ω²_solid + maxᵢ 2 k_i / m. Returns Δt_crit, s (the viscous factor included).
+    pub fn critical_step_with(&self, k: &[f64]) -> Result<f64> {
+        if k.len() != self.pressure.len() {
+            return Err(Error::Other(format!(
+                "stiffness array has {} values but the network has {} nodes",
+                k.len(),
+                self.pressure.len()
+            )));
+        }
+        if let Some(i) = k.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
+            return Err(Error::Other(format!(
+                "stiffness at network node {i} must be finite and ≥ 0, got {}",
+                k[i]
+            )));
+        }
+        let mut extra = 0.0f64;
+        for (i, &net) in self.node_net.iter().enumerate() {
+            if net != u32::MAX {
+                extra = extra.max(2.0 * k[net as usize] * self.inv_mass[i]);
+            }
+        }
+        let omega = (self.critical.omega_max.powi(2) + extra).sqrt();
+        Ok(2.0 / omega * ((1.0 + self.zeta * self.zeta).sqrt() - self.zeta))
+    }
+
+    /// Changes the time step, s; it must not exceed the solid's critical step (for a coupled
+    /// step including fluid stiffness use [`Self::critical_step_with`]).
+    pub fn set_dt(&mut self, dt: f64) -> Result<()> {
+        if !(dt > 0.0 && dt <= self.critical.dt) {
+            return Err(Error::Other(format!(
+                "time step {dt:e} s must be positive and at most the critical step {:e} s",
+                self.critical.dt
+            )));
+        }
+        if self.damping * dt >= 1.0 {
+            return Err(Error::Other(format!(
+                "ξ·Δt = {} ≥ 1: lower solid.damping or the step",
+                self.damping * dt
+            )));
+        }
+        self.dt = dt;
+        Ok(())
+    }
+
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+    pub fn n_nodes(&self) -> usize {
+        self.x.len()
+    }
+    pub fn n_triangles(&self) -> usize {
+        self.triangles.len()
+    }
+    pub fn n_joints(&self) -> usize {
+        self.joints.len()
+    }
+
+    /// Sets the fluid pressure at every hydraulic node (network order), Pa. It loads the faces of
+    /// broken joints (paper eqs. 16–18) and pressurised hole walls from the next step on.
+    pub fn set_pressure(&mut self, p: &[f64]) -> Result<()> {
+        if p.len() != self.pressure.len() {
+            return Err(Error::Other(format!(
+                "pressure array has {} values but the network has {} nodes",
+                p.len(),
+                self.pressure.len()
+            )));
+        }
+        if let Some(i) = p.iter().position(|v| !v.is_finite()) {
+            return Err(Error::Other(format!(
+                "pressure at network node {i} is not finite ({})",
+                p[i]
+            )));
+        }
+        self.pressure.copy_from_slice(p);
+        for (j, net) in self.joint_net.iter().enumerate() {
+            self.joints.pressure[j] = net.map(|k| if k == u32::MAX { 0.0 } else { p[k as usize] });
+        }
+        Ok(())
+    }
+
+    /// Pressure at every network node, Pa.
+    pub fn pressure(&self) -> &[f64] {
+        &self.pressure
+    }
+
+    /// Sets a uniform pressure on every preset-fracture joint end (solid-only runs), Pa.
+    pub fn set_fracture_pressure(&mut self, model: &Model, p: f64) -> Result<()> {
+        let mut q = self.pressure.clone();
+        for (j, f) in model.disc.joints.fracture.iter().enumerate() {
+            if f.is_some() {
+                for &k in &self.joint_net[self.joint_index[j] as usize] {
+                    q[k as usize] = p;
+                }
+            }
+        }
+        self.set_pressure(&q)
+    }
+
+    /// Fixes the components `mask` ([`FIX_X`] | [`FIX_Y`]) of `nodes` (the model's FDEM node
+    /// ids) and moves them at velocity `vel` (m/s): displacement-controlled loading.
+    pub fn prescribe_velocity(&mut self, nodes: &[u32], mask: u8, vel: [f64; 2]) {
+        for &n in nodes {
+            let n = self.perm.node_index[n as usize] as usize;
+            self.boundary.fixed[n] |= mask;
+            for k in 0..2 {
+                if mask & (1 << k) != 0 {
+                    self.fixed_velocity[n][k] = vel[k];
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,135 @@
+//! Tests of the solver: thread determinism, input errors, pressure paths, time-step API.
+
+use super::*;
+
+/// Runs a fully jointed 8k-triangle plate hit by a violent velocity field (joints soften and
+/// break) on `threads` threads.
+fn run(threads: usize) -> (Vec<[f64; 2]>, Vec<bool>, usize) {
+    let model = crate::bench::jointed_square((4.0f64 / 8000.0).sqrt()).unwrap();
+    let mut s = SolidSolver::new(&model).unwrap();
+    assert!(!s.serial, "the test must exercise the parallel path");
+    s.set_threads(threads).unwrap();
+    let v: Vec<[f64; 2]> = s
+        .reference_positions()
+        .iter()
+        .map(|&[x, y]| {
+            [
+                20.0 * (17.0 * y).sin() * (5.0 * x).cos(),
+                20.0 * (13.0 * x).cos(),
+            ]
+        })
+        .collect();
+    s.set_velocities(&v).unwrap();
+    s.advance(800).unwrap();
+    let a = s.apertures();
+    (s.positions(), a.broken, s.n_broken())
+}
+
+#[test]
+fn results_are_bit_identical_with_1_and_2_threads() {
+    let (x1, b1, n1) = run(1);
+    let (x2, b2, n2) = run(2);
+    assert!(
+        n1 > 0,
+        "no joint broke: the test does not reach the softening branch"
+    );
+    assert_eq!(n1, n2);
+    assert_eq!(b1, b2);
+    for (p, q) in x1.iter().zip(&x2) {
+        assert_eq!(p[0].to_bits(), q[0].to_bits());
+        assert_eq!(p[1].to_bits(), q[1].to_bits());
+    }
+}
+
+#[test]
+fn fluid_stiffness_shortens_the_critical_step() {
+    let model = crate::bench::jointed_square(0.2).unwrap();
+    let mut s = SolidSolver::new(&model).unwrap();
+    let n = model.network.n_nodes();
+    let base = s.critical_step().dt;
+    assert_eq!(s.critical_step_with(&vec![0.0; n]).unwrap(), base);
+    // DESIGN §7: K_w l/δ = 2.2e9 × 0.2 / 5e-5 = 8.8e12 N/m, far stiffer than the joints.
+    let stiff = s.critical_step_with(&vec![8.8e12; n]).unwrap();
+    assert!(stiff < 0.5 * base, "{stiff} vs {base}");
+    assert!(s.critical_step_with(&vec![-1.0; n]).is_err());
+    assert!(s.set_dt(2.0 * base).is_err());
+    s.set_dt(0.5 * stiff).unwrap();
+    assert_eq!(s.dt(), 0.5 * stiff);
+}
+
+#[test]
+fn wrong_pressure_length_is_an_error_not_a_panic() {
+    let model = crate::bench::jointed_square(0.2).unwrap();
+    let mut s = SolidSolver::new(&model).unwrap();
+    let n = model.network.n_nodes();
+    assert!(s.set_pressure(&vec![0.0; n + 1]).is_err());
+    assert!(s.set_pressure(&vec![f64::NAN; n]).is_err());
+    let a = s.apertures();
+    assert_eq!(a.start.len(), model.network.n_edges());
+    assert!(
+        a.start.iter().chain(&a.end).all(|&v| v == 0.0),
+        "intact joints have zero aperture"
+    );
+}
+
+const CRACK: &str = r#"
+[domain]
+width = 1.0
+height = 1.0
+[mesh]
+size = 0.1
+size_near = 0.02
+[solid]
+density = 2500.0
+young = 10.0e9
+poisson = 0.25
+damping = 1000.0
+[[fractures]]
+from = [0.3, 0.5]
+to = [0.7, 0.5]
+PRESSURE
+[[wells]]
+points = [[0.1, 0.1], [0.1, 0.3]]
+aperture = 0.02
+"#;
+
+#[test]
+fn network_pressure_loads_like_the_scene_fracture_pressure_and_wells_report_their_aperture() {
+    let with = crate::verify::inline("a", &CRACK.replace("PRESSURE", "pressure = 2.0e6")).unwrap();
+    let without = crate::verify::inline("b", &CRACK.replace("PRESSURE", "")).unwrap();
+    let mut a = SolidSolver::new(&with).unwrap();
+    let mut b = SolidSolver::new(&without).unwrap();
+    let mut p = vec![0.0; without.network.n_nodes()];
+    for (j, f) in without.disc.joints.fracture.iter().enumerate() {
+        if f.is_some() {
+            for v in without.disc.joints.vertices[j] {
+                let node = without
+                    .network
+                    .node_vertex
+                    .iter()
+                    .position(|&w| w == v)
+                    .unwrap();
+                p[node] = 2.0e6;
+            }
+        }
+    }
+    b.set_pressure(&p).unwrap();
+    a.advance(300).unwrap();
+    b.advance(300).unwrap();
+    assert_eq!(a.positions(), b.positions());
+    let ap = a.apertures();
+    let nj = with.disc.joints.len();
+    assert_eq!(ap.start.len(), with.network.n_edges());
+    assert!(
+        ap.start[..nj].iter().any(|&w| w > 0.0),
+        "the pressurised crack must open"
+    );
+    assert!(
+        ap.broken[..nj].iter().all(|&b| b),
+        "preset joints are broken"
+    );
+    assert!(nj < ap.start.len());
+    for e in nj..ap.start.len() {
+        assert_eq!((ap.start[e], ap.end[e], ap.broken[e]), (0.02, 0.02, true));
+    }
+}
