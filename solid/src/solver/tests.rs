@@ -133,3 +133,42 @@ fn network_pressure_loads_like_the_scene_fracture_pressure_and_wells_report_thei
         assert_eq!((ap.start[e], ap.end[e], ap.broken[e]), (0.02, 0.02, true));
     }
 }
+
+const HOLE: &str = r#"
+[domain]
+origin = [-1.0, -1.0]
+width = 2.0
+height = 2.0
+[[domain.holes]]
+center = [0.0, 0.0]
+radius = 0.1
+[mesh]
+size = 0.2
+size_near = 0.03
+[solid]
+density = 2500.0
+young = 10.0e9
+poisson = 0.25
+damping = 1000.0
+LOAD
+"#;
+
+#[test]
+fn fluid_pressure_on_a_hole_loads_like_a_boundary_pressure() {
+    let p = 5.0e6;
+    let by_boundary = crate::verify::inline(
+        "a",
+        &HOLE.replace("LOAD", "[[boundary]]\nedge = \"hole:0\"\npressure = 5.0e6"),
+    )
+    .unwrap();
+    let fluid = "[fluid]\nbulk_modulus = 2.0e9\nviscosity = 1.0e-3\ninitial_aperture = 1.0e-5\n[[injection]]\nhole = 0\npressure = 5.0e6";
+    let by_fluid = crate::verify::inline("b", &HOLE.replace("LOAD", fluid)).unwrap();
+    let mut a = SolidSolver::new(&by_boundary).unwrap();
+    let mut b = SolidSolver::new(&by_fluid).unwrap();
+    let n = by_fluid.network.n_nodes();
+    assert!(n > 0 && by_fluid.network.node_hole.iter().all(|h| *h == Some(0)));
+    b.set_pressure(&vec![p; n]).unwrap();
+    a.advance(200).unwrap();
+    b.advance(200).unwrap();
+    assert_eq!(a.positions(), b.positions());
+}
