@@ -172,3 +172,46 @@ fn fluid_pressure_on_a_hole_loads_like_a_boundary_pressure() {
     b.advance(200).unwrap();
     assert_eq!(a.positions(), b.positions());
 }
+
+#[test]
+fn a_preset_crack_under_compression_stays_closed_on_its_penalty() {
+    // Compression σyy = −10 MPa across a horizontal preset crack, relaxed from zero stress: the
+    // broken joints carry it through their normal penalty (contact mode "joints"), so the faces
+    // interpenetrate only by about σ h₀ / p and report zero aperture.
+    let text = r#"
+[domain]
+width = 1.0
+height = 1.0
+[mesh]
+size = 0.1
+size_near = 0.03
+[solid]
+density = 2500.0
+young = 10.0e9
+poisson = 0.25
+damping = 3000.0
+[[fractures]]
+from = [0.2, 0.5]
+to = [0.8, 0.5]
+[insitu]
+syy = -10.0e6
+init = "relax"
+"#;
+    let model = crate::verify::inline("closed", text).unwrap();
+    let s = SolidSolver::new(&model).unwrap();
+    let a = s.apertures();
+    assert!(
+        a.start.iter().chain(&a.end).all(|&w| w == 0.0),
+        "closed crack must have zero aperture"
+    );
+    let p = s.joint_law.p;
+    for k in 0..s.joints.len() {
+        let x = s.joints.nodes[k].map(|q| s.x[q as usize]);
+        let (o, _) = crate::joint::end_separation(&x);
+        let limit = 3.0 * 10.0e6 * s.joints.h0[k] / p;
+        assert!(
+            o.iter().all(|&o| o <= 0.0 && o > -limit),
+            "opening {o:?} vs −{limit}"
+        ); // 0 at the tips (one node)
+    }
+}
