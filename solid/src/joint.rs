@@ -344,4 +344,26 @@ mod tests {
         let (sig, tau) = broken_point(&l, kn, kt, -1e-6, 2e-3, &mut spl);
         assert!(sig < 0.0 && (tau - (-sig) * l.tan_phi_r).abs() < 1e-9 * tau.abs());
     }
+
+    #[test]
+    fn mixed_mode_damage_combines_opening_and_slip_as_eq_7() {
+        let l = law();
+        let h = 0.01;
+        let op = l.peak_opening(h);
+        // Tension side: σ_n = 0, so f_s = c and f_r = 0.
+        let fs = l.cohesion;
+        let sp = 2.0 * h * fs / l.pt;
+        let drs = l.gii / (fs * l.iz);
+        // D_o = 0.6, D_s = 0.8 → D = 1: no normal stress, shear at the residual (0 in tension).
+        let (sig, tau, d) = intact_point(&l, h, op, l.dro, op + 0.6 * l.dro, sp + 0.8 * drs);
+        assert!(
+            (d - 1.0).abs() < 1e-9 && sig.abs() < 1e-6 && tau.abs() < 1e-6,
+            "{sig} {tau} {d}"
+        );
+        // D_o = 0.3, D_s = 0.4 → D = 0.5: both stresses scaled by the same z(0.5).
+        let (sig, tau, d) = intact_point(&l, h, op, l.dro, op + 0.3 * l.dro, sp + 0.4 * drs);
+        assert!((d - 0.5).abs() < 1e-9);
+        assert!((sig - z(0.5) * l.ft).abs() < 1e-6 * l.ft);
+        assert!((tau - z(0.5) * fs).abs() < 1e-6 * fs);
+    }
 }
