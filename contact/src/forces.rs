@@ -49,10 +49,10 @@ pub fn contact_forces(
         .zip(friction.slip.par_iter_mut())
         .filter_map(|(&[a, b], slip)| {
             let (ta, tb) = (triangles[a as usize], triangles[b as usize]);
-            let Some(mut pf) = pair_force(x, ta, tb, law.penalty) else {
-                *slip = [0.0; 2];
-                return None;
-            };
+            // A pair that does not overlap this step keeps its slip while it stays a candidate
+            // (within the buffer): penalty contact chatters at overlaps of ~1e-10 m, and
+            // forgetting the slip at every chatter would let a sticking block creep.
+            let mut pf = pair_force(x, ta, tb, law.penalty)?;
             let mut sliding = false;
             let n_mag = pf.on_a[0].hypot(pf.on_a[1]);
             if law.friction > 0.0 && law.shear_stiffness > 0.0 && n_mag > 0.0 {
@@ -72,19 +72,19 @@ pub fn contact_forces(
                 let (va, vb) = (vel(ta, wa), vel(tb, wb));
                 let rel = [va[0] - vb[0], va[1] - vb[1]];
                 let tangent = [-nn[1], nn[0]];
-                // Slip lives in the current tangent direction only.
-                let mut u = (slip[0] * tangent[0] + slip[1] * tangent[1])
-                    + dt * (rel[0] * tangent[0] + rel[1] * tangent[1]);
-                let limit = law.friction * n_mag / law.shear_stiffness;
-                if u.abs() > limit {
-                    u = limit * u.signum();
+                // Mobilisation m ∈ [−1, 1] along the current tangent: the friction is m μ |N|.
+                // It grows by k_t Δs / (μ |N|) with the tangential slip Δs of the step, so that
+                // a sliding pair delivers exactly μ|N| even while |N| fluctuates.
+                let cap = law.friction * n_mag;
+                let m0 = slip[0] * tangent[0] + slip[1] * tangent[1];
+                let ds = dt * (rel[0] * tangent[0] + rel[1] * tangent[1]);
+                let mut m = m0 + law.shear_stiffness * ds / cap;
+                if m.abs() > 1.0 {
+                    m = m.signum();
                     sliding = true;
                 }
-                *slip = [u * tangent[0], u * tangent[1]];
-                let ft = [
-                    -law.shear_stiffness * slip[0],
-                    -law.shear_stiffness * slip[1],
-                ];
+                *slip = [m * tangent[0], m * tangent[1]];
+                let ft = [-cap * slip[0], -cap * slip[1]];
                 for k in 0..3 {
                     pf.f[k][0] += wa[k] * ft[0];
                     pf.f[k][1] += wa[k] * ft[1];

@@ -1,11 +1,17 @@
 //! Coulomb friction on the accumulated tangential slip of each contacting pair.
 //!
-//! Each pair keeps a slip vector u (m): every step it grows by the relative tangential velocity
-//! of the two triangles at the contact point times dt; the friction force is −k_t u, and when
-//! |k_t u| exceeds μ|N| the slip is cut back to the cone (sliding). A pair that stops overlapping
-//! forgets its slip. The state follows the detector's sorted pair list across re-detections.
+//! Each pair keeps a mobilisation m (a vector along the contact tangent, |m| ≤ 1): every step it
+//! grows by k_t Δs / (μ|N|), Δs being the relative tangential slip of the two triangles at the
+//! contact point over the step; the friction force is −m μ|N|, and |m| is capped at 1
+//! (sliding). In sticking this is an elastic slip spring of stiffness k_t; in sliding the force
+//! is exactly μ|N| even while |N| fluctuates (a slip spring stored in metres would lag behind a
+//! rising normal force and slide below μ|N|, measured 3–60% low on a vibrating block). A pair keeps its slip while
+//! it stays a candidate (within the detection buffer), even through steps without overlap:
+//! penalty contact chatters at overlaps of ~1e-10 m and must not lose its friction each time.
+//! A pair that leaves the candidate list forgets its slip. The state follows the detector's
+//! sorted pair list across re-detections.
 
-/// Accumulated slip of one pair, m.
+/// Friction mobilisation of one pair (a vector along the tangent, |m| ≤ 1), –.
 pub type PairSlip = [f64; 2];
 
 /// Slip per candidate pair, aligned with [`crate::Detector::pairs`].

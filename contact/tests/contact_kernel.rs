@@ -36,7 +36,9 @@ fn soup(n: usize, seed: u64) -> (Vec<[f64; 2]>, Vec<[u32; 3]>) {
 fn binning_finds_exactly_the_brute_force_pairs() {
     for (n, seed) in [(50, 1), (800, 7), (3000, 42)] {
         let (x, t) = soup(n, seed);
-        let active: Vec<u32> = (0..n as u32).filter(|i| !(i + 2).is_multiple_of(5)).collect();
+        let active: Vec<u32> = (0..n as u32)
+            .filter(|i| !(i + 2).is_multiple_of(5))
+            .collect();
         let exclude = |a: u32, b: u32| (a + b).is_multiple_of(11);
         let mut d = Detector::new(0.02);
         assert!(d.update(&x, &t, &active, exclude));
@@ -170,7 +172,7 @@ fn friction_sticks_then_slides_at_the_coulomb_limit() {
     let (f1, n1) = friction_x[0];
     assert!(
         f1 < 0.0 && f1.abs() < 0.5 * n1,
-        "sticking: friction opposes the motion below μN"
+        "sticking: friction opposes the motion below μN: {f1} vs {n1}"
     );
     let (f_last, n_last) = *friction_x.last().unwrap();
     assert!(

@@ -174,7 +174,8 @@ pub struct Solid {
     pub initial_velocity: Vec<InitialVelocity>,
 }
 
-/// `[[solid.initial_velocity]]`: the nodes inside `region` start with `velocity`.
+/// `[[solid.initial_velocity]]`: the nodes of the triangles whose centroid lies in `region`
+/// start with `velocity`.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct InitialVelocity {

@@ -20,6 +20,7 @@
 
 pub mod bench;
 pub mod boundary;
+pub mod contact;
 pub mod gather;
 pub mod joint;
 pub mod joint_element;

@@ -508,7 +508,8 @@ fn divide(a: [f64; 2], b: [f64; 2], field: &SizeField, out: &mut Vec<[f64; 2]>) 
     }
 }
 
-pub(crate) fn point_in_polygon(p: [f64; 2], poly: &[[f64; 2]]) -> bool {
+/// Even-odd point-in-polygon test (polygon as a vertex list, either orientation).
+pub fn point_in_polygon(p: [f64; 2], poly: &[[f64; 2]]) -> bool {
     let mut inside = false;
     let n = poly.len();
     for i in 0..n {

@@ -4,7 +4,7 @@ mod builtin;
 mod gmsh;
 mod quality;
 
-pub(crate) use builtin::point_in_polygon;
+pub use builtin::point_in_polygon;
 pub use builtin::{mesh_scene_geometry, SizeField};
 pub use gmsh::read_gmsh;
 pub use quality::Quality;

@@ -33,12 +33,8 @@ impl SolidSolver {
         let contact = match scene.contact.mode {
             ContactMode::None => false,
             ContactMode::Joints => true,
-            ContactMode::Full => {
-                warnings.push(
-                    "contact.mode = \"full\" is not implemented in fdem-solid yet: broken joints act as in mode \"joints\" (penalty and residual friction in compression)".into(),
-                );
-                true
-            }
+            // Broken joints carry nothing: the potential contact acts on their faces instead.
+            ContactMode::Full => false,
         };
         let joint_law = match &scene.joints {
             Some(j) => JointLaw::new(j, material.young, contact),
@@ -144,7 +140,27 @@ impl SolidSolver {
                 warnings.push(format!("{over} joint(s) cannot carry the in-situ traction σ₀·n (it exceeds their strength): they start at their peak and may fail at once"));
             }
         }
-        let boundary = Boundary::build(model, disc, insitu)?;
+        let mut boundary = Boundary::build(model, disc, insitu)?;
+        // Gravity is a dead load m g (it stays when follower loads are refreshed).
+        if solid.gravity != [0.0; 2] {
+            for (d, m) in boundary.dead.iter_mut().zip(&mass) {
+                d[0] += m * solid.gravity[0];
+                d[1] += m * solid.gravity[1];
+            }
+        }
+        let mut contact = (scene.contact.mode == ContactMode::Full).then(|| {
+            let law = fdem_contact::ContactLaw {
+                penalty: scene.contact.penalty * material.young,
+                friction: scene.contact.friction_angle.to_radians().tan(),
+                shear_stiffness: scene.contact.shear_penalty * material.young,
+            };
+            Box::new(crate::contact::FullContact::new(
+                disc,
+                &joint_order,
+                law,
+                scene.contact.buffer,
+            ))
+        });
 
         let slot_nodes = triangles
             .nodes
@@ -162,7 +178,7 @@ impl SolidSolver {
             .map(|j| joints.nodes[j])
             .collect();
         let zeta = solid.viscous;
-        let critical = critical_step(
+        let mut critical = critical_step(
             &material,
             &triangles,
             &mass,
@@ -171,6 +187,12 @@ impl SolidSolver {
             Some(&joint_law),
             zeta,
         );
+        if let Some(c) = &contact {
+            // λ_max(K_elements + K_contact) ≤ λ_elements + λ_contact.
+            let omega2 = critical.omega_max.powi(2) + c.omega2(disc, &mass);
+            critical.omega_max = omega2.sqrt();
+            critical.dt = critical.dt.min(2.0 / critical.omega_max);
+        }
         let viscosity = if zeta > 0.0 {
             zeta * 2.0 * material.p_modulus() / critical.omega_max
         } else {
@@ -202,8 +224,9 @@ impl SolidSolver {
 
         let n = x0.len();
         let ext = boundary.dead.clone();
+        // With full contact any node may be loaded by a contact force.
         let mut loaded: Vec<u32> = (0..n as u32)
-            .filter(|&i| ext[i as usize] != [0.0; 2])
+            .filter(|&i| contact.is_some() || ext[i as usize] != [0.0; 2])
             .chain(boundary.touched.iter().copied())
             .collect();
         loaded.sort_unstable();
@@ -252,7 +275,27 @@ impl SolidSolver {
             pool: None,
             serial,
             warnings,
+            contact: contact.take(),
         };
+        if let Some(c) = s.contact.as_mut() {
+            c.refresh(&s.joints, &s.triangles.nodes);
+        }
+        // Initial velocities: the nodes of the triangles whose centroid lies in a region (so
+        // coincident nodes on a fracture go with their own side; later entries win).
+        for iv in &solid.initial_velocity {
+            for tri in &s.triangles.nodes {
+                let p = tri.map(|n| s.x[n as usize]);
+                let c = [
+                    (p[0][0] + p[1][0] + p[2][0]) / 3.0,
+                    (p[0][1] + p[1][1] + p[2][1]) / 3.0,
+                ];
+                if fdem_scene::mesh::point_in_polygon(c, &iv.region) {
+                    for &n in tri {
+                        s.v[n as usize] = iv.velocity;
+                    }
+                }
+            }
+        }
 
         // Solid-only runs: the preset fractures' prescribed pressures.
         if scene.fluid.is_none() && scene.fractures.iter().any(|f| f.pressure != 0.0) {

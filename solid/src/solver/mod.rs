@@ -135,6 +135,8 @@ pub struct SolidSolver {
     serial: bool,
     /// Non-fatal notes about the scene (printed by the executable).
     pub warnings: Vec<String>,
+    /// Contact mode "full" (None in every other mode: those scenes pay nothing for it).
+    pub(crate) contact: Option<Box<crate::contact::FullContact>>,
 }
 
 /// Divergence detection: kinetic energy growing by more than 10× per check window, five windows

@@ -140,6 +140,23 @@ impl SolidSolver {
         }
         self.boundary
             .add_pressure_loads(&self.x, &self.pressure, &mut self.ext);
+        if let Some(c) = self.contact.as_mut() {
+            c.evaluate(
+                &self.x,
+                &self.v,
+                self.dt,
+                &self.triangles.nodes,
+                &self.joints,
+            );
+            for &i in &c.nodes {
+                let i = i as usize;
+                if self.boundary.touched.binary_search(&(i as u32)).is_err() {
+                    self.ext[i] = self.boundary.dead[i];
+                }
+                self.ext[i][0] += c.force[i][0];
+                self.ext[i][1] += c.force[i][1];
+            }
+        }
 
         let nt = self.triangles.len();
         let (tri_slots, joint_slots) = self.slot_force.split_at_mut(3 * nt);

@@ -3,6 +3,7 @@
 //! closed form and returns rows with errors (relative, fractions) and tolerances.
 
 pub mod cohesive;
+pub mod contact;
 pub mod energy;
 pub mod hole;
 pub mod insitu;
@@ -50,6 +51,26 @@ pub fn cases() -> Vec<Case> {
             name: "insitu",
             about: "solid: in-situ initialisation (prestress, relax): element stresses within 1%",
             run: insitu::run,
+        },
+        Case {
+            name: "contact-rest",
+            about: "contact: block resting on a block under gravity, overlap vs the penalty prediction (2%)",
+            run: contact::run_rest,
+        },
+        Case {
+            name: "contact-slide",
+            about: "contact: block on a tilted plane sticks below φ and slides above it, μ within 2%",
+            run: contact::run_slide,
+        },
+        Case {
+            name: "contact-impact",
+            about: "contact: head-on impact, momentum to round-off and energy within 2%",
+            run: contact::run_impact,
+        },
+        Case {
+            name: "contact-fragment",
+            about: "contact: a roof fragment falls along broken joints and is caught (drop within 1%)",
+            run: contact::run_fragment,
         },
         Case {
             name: "energy",

@@ -1,0 +1,184 @@
+//! Contact mode "full" in the solid: which triangles take part, which pairs are excluded, the
+//! contact contribution to the critical step, and the per-step force evaluation (the kernels
+//! are in `fdem-contact`). Built only when a scene asks for it.
+//!
+//! Taking part: triangles with a free edge (a boundary or hole face) or an edge on a broken
+//! joint. Excluded pairs: triangles that share a node (a continuum) and the two triangles of an
+//! intact joint (bonded). Both are refreshed whenever the number of broken joints changes,
+//! which also forces a re-detection, so the faces of a joint that has just broken are candidates
+//! from the next step on.
+
+use crate::joint_element::JointElements;
+use fdem_contact::{contact_forces, ContactLaw, ContactStats, Detector, FrictionState};
+use fdem_scene::Discretisation;
+
+/// State of full contact for one solver (internal node and triangle numbering).
+#[derive(Debug, Clone)]
+pub struct FullContact {
+    pub law: ContactLaw,
+    pub detector: Detector,
+    pub friction: FrictionState,
+    /// Contact force per node of the current step, N per unit thickness.
+    pub force: Vec<[f64; 2]>,
+    /// Nodes of triangles that can take part (their external load is refreshed every step).
+    pub nodes: Vec<u32>,
+    /// Triangles taking part, sorted.
+    active: Vec<u32>,
+    /// Triangle pairs of intact joints, sorted (excluded from contact).
+    bonded: Vec<[u32; 2]>,
+    free_edge: Vec<bool>,
+    /// Triangles of each joint (internal ids, in the solver's joint order).
+    joint_tris: Vec<[u32; 2]>,
+    n_broken: usize,
+    pub last: ContactStats,
+}
+
+impl FullContact {
+    /// `disc`: the solver's (renumbered) discretisation; `joint_order[k]` = its joint id of the
+    /// solver's joint k; `penalty` p_n (Pa), `friction` tan φ, `shear` k_t (N/m), `buffer` (m,
+    /// 0 = 0.2 × the smallest edge).
+    pub fn new(
+        disc: &Discretisation,
+        joint_order: &[u32],
+        law: ContactLaw,
+        buffer: f64,
+    ) -> FullContact {
+        let mut free_edge = vec![false; disc.triangles.len()];
+        for faces in disc.faces.values() {
+            for f in faces {
+                free_edge[f.triangle as usize] = true;
+            }
+        }
+        let joint_tris: Vec<[u32; 2]> = joint_order
+            .iter()
+            .map(|&j| disc.joints.triangles[j as usize])
+            .collect();
+        let buffer = if buffer > 0.0 {
+            buffer
+        } else {
+            0.2 * smallest_edge(disc)
+        };
+        FullContact {
+            law,
+            detector: Detector::new(buffer),
+            friction: FrictionState::default(),
+            force: vec![[0.0; 2]; disc.nodes.len()],
+            nodes: vec![],
+            active: vec![],
+            bonded: vec![],
+            free_edge,
+            joint_tris,
+            n_broken: usize::MAX,
+            last: ContactStats::default(),
+        }
+    }
+
+    /// Recomputes the taking-part triangles, their nodes and the bonded pairs from the joints'
+    /// broken flags. Returns true when something changed.
+    pub fn refresh(&mut self, joints: &JointElements, triangles: &[[u32; 3]]) -> bool {
+        let n_broken = joints.broken.iter().filter(|&&b| b).count();
+        if n_broken == self.n_broken {
+            return false;
+        }
+        self.n_broken = n_broken;
+        let mut part = self.free_edge.clone();
+        self.bonded.clear();
+        for (k, t) in self.joint_tris.iter().enumerate() {
+            if joints.broken[k] {
+                part[t[0] as usize] = true;
+                part[t[1] as usize] = true;
+            } else {
+                self.bonded.push([t[0].min(t[1]), t[0].max(t[1])]);
+            }
+        }
+        self.bonded.sort_unstable();
+        self.active = (0..part.len() as u32)
+            .filter(|&t| part[t as usize])
+            .collect();
+        self.nodes = self
+            .active
+            .iter()
+            .flat_map(|&t| triangles[t as usize])
+            .collect();
+        self.nodes.sort_unstable();
+        self.nodes.dedup();
+        true
+    }
+
+    /// Contact forces of the current positions into `self.force` (zeroed first, only on the
+    /// taking-part nodes). `v`: half-step velocities for the friction slip over `dt`.
+    pub fn evaluate(
+        &mut self,
+        x: &[[f64; 2]],
+        v: &[[f64; 2]],
+        dt: f64,
+        triangles: &[[u32; 3]],
+        joints: &JointElements,
+    ) {
+        let changed = self.refresh(joints, triangles);
+        if changed {
+            self.detector.detections = 0; // force a re-detection with the new lists
+        }
+        let bonded = &self.bonded;
+        let exclude = |a: u32, b: u32| {
+            let (ta, tb) = (triangles[a as usize], triangles[b as usize]);
+            ta.iter().any(|n| tb.contains(n)) || bonded.binary_search(&[a.min(b), a.max(b)]).is_ok()
+        };
+        if self.detector.update(x, triangles, &self.active, exclude) {
+            self.friction.realign(&self.detector.pairs);
+        }
+        for &n in &self.nodes {
+            self.force[n as usize] = [0.0; 2];
+        }
+        self.last = contact_forces(
+            x,
+            v,
+            dt,
+            triangles,
+            &self.detector,
+            &mut self.friction,
+            &self.law,
+            &mut self.force,
+        );
+    }
+
+    /// ω² bound of the contact springs: max over nodes of 2 k_i / m_i, with k_i = p Σ 3L²/(2A)
+    /// over the free edges at node i (the stiffness of a flat overlap, docs/contact.md). The
+    /// critical step with contact is 2/√(ω²_elements + ω²_contact) (λ_max(K₁+K₂) ≤ λ₁ + λ₂).
+    pub fn omega2(&self, disc: &Discretisation, mass: &[f64]) -> f64 {
+        let mut k = vec![0.0; mass.len()];
+        for tri in &disc.triangles {
+            let p = tri.map(|n| disc.nodes[n as usize]);
+            let area = 0.5
+                * ((p[1][0] - p[0][0]) * (p[2][1] - p[0][1])
+                    - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]));
+            if area <= 0.0 {
+                continue;
+            }
+            // Every edge counts: joints may break anywhere in a joint zone.
+            for e in 0..3 {
+                let (a, b) = (p[e], p[(e + 1) % 3]);
+                let l2 = (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2);
+                let ke = self.law.penalty * 3.0 * l2 / (2.0 * area);
+                k[tri[e] as usize] += ke;
+                k[tri[(e + 1) % 3] as usize] += ke;
+            }
+        }
+        k.iter()
+            .zip(mass)
+            .map(|(k, m)| 2.0 * k / m)
+            .fold(0.0, f64::max)
+    }
+}
+
+fn smallest_edge(disc: &Discretisation) -> f64 {
+    let mut h = f64::INFINITY;
+    for t in &disc.triangles {
+        let p = t.map(|n| disc.nodes[n as usize]);
+        for e in 0..3 {
+            let (a, b) = (p[e], p[(e + 1) % 3]);
+            h = h.min((a[0] - b[0]).hypot(a[1] - b[1]));
+        }
+    }
+    h
+}
