@@ -1,6 +1,6 @@
 //! One step of contact forces: normal potential forces plus friction, scattered to nodes.
 
-use crate::potential::{pair_force, PairForce};
+use crate::potential::{barycentric, pair_force, PairForce};
 use crate::{ContactLaw, Detector, FrictionState};
 use rayon::prelude::*;
 
@@ -17,12 +17,9 @@ pub struct ContactStats {
 
 /// Barycentric weights of `p` in the triangle with corners `t`.
 fn weights(t: [[f64; 2]; 3], p: [f64; 2]) -> [f64; 3] {
-    let cross = |a: [f64; 2], b: [f64; 2]| a[0] * b[1] - a[1] * b[0];
-    let sub = |a: [f64; 2], b: [f64; 2]| [a[0] - b[0], a[1] - b[1]];
-    let area2 = cross(sub(t[1], t[0]), sub(t[2], t[0]));
-    let l0 = cross(sub(t[1], p), sub(t[2], p)) / area2;
-    let l1 = cross(sub(t[2], p), sub(t[0], p)) / area2;
-    [l0, l1, 1.0 - l0 - l1]
+    let area2 =
+        (t[1][0] - t[0][0]) * (t[2][1] - t[0][1]) - (t[2][0] - t[0][0]) * (t[1][1] - t[0][1]);
+    barycentric(&t, area2, p)
 }
 
 /// Adds the contact forces of every candidate pair of `detector` to `forces` (N per unit

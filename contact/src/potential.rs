@@ -33,7 +33,7 @@ fn lerp(a: [f64; 2], b: [f64; 2], s: f64) -> [f64; 2] {
 }
 
 /// Barycentric coordinates of p in triangle t (area2 = twice its signed area).
-fn barycentric(t: &[[f64; 2]; 3], area2: f64, p: [f64; 2]) -> [f64; 3] {
+pub(crate) fn barycentric(t: &[[f64; 2]; 3], area2: f64, p: [f64; 2]) -> [f64; 3] {
     let l0 = cross(sub(t[1], p), sub(t[2], p)) / area2;
     let l1 = cross(sub(t[2], p), sub(t[0], p)) / area2;
     [l0, l1, 1.0 - l0 - l1]
