@@ -246,6 +246,20 @@ impl SparseSpd {
 
     /// z = M⁻¹ r (a free function over the fields, so that it can borrow them apart from r, z).
     #[allow(clippy::too_many_arguments)]
+    /// z = M⁻¹ r with the current preconditioner.
+    fn precondition_residual(&mut self) {
+        Self::precondition(
+            &self.l_diag,
+            &self.l_off,
+            &self.diag,
+            &self.row_off,
+            &self.col,
+            self.jacobi,
+            &self.r,
+            &mut self.z,
+        );
+    }
+
     fn precondition(
         l_diag: &[f64],
         l_off: &[f64],
@@ -324,16 +338,7 @@ impl SparseSpd {
         let mut iters = 0;
         let (mut converged, mut weighted) = done(&self.r, &self.w);
         if !converged {
-            Self::precondition(
-                &self.l_diag,
-                &self.l_off,
-                &self.diag,
-                &self.row_off,
-                &self.col,
-                self.jacobi,
-                &self.r,
-                &mut self.z,
-            );
+            self.precondition_residual();
             self.p.copy_from_slice(&self.z);
             let mut rz: f64 = self.r.iter().zip(&self.z).map(|(a, b)| a * b).sum();
             while !converged {
@@ -361,16 +366,7 @@ impl SparseSpd {
                 if converged {
                     break;
                 }
-                Self::precondition(
-                    &self.l_diag,
-                    &self.l_off,
-                    &self.diag,
-                    &self.row_off,
-                    &self.col,
-                    self.jacobi,
-                    &self.r,
-                    &mut self.z,
-                );
+                self.precondition_residual();
                 let rz_new: f64 = self.r.iter().zip(&self.z).map(|(a, b)| a * b).sum();
                 let beta = rz_new / rz;
                 rz = rz_new;

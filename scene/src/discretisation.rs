@@ -226,9 +226,5 @@ impl Discretisation {
 }
 
 fn centroid(mesh: &Mesh, t: usize) -> [f64; 2] {
-    let p = mesh.triangles[t].map(|v| mesh.points[v as usize]);
-    [
-        (p[0][0] + p[1][0] + p[2][0]) / 3.0,
-        (p[0][1] + p[1][1] + p[2][1]) / 3.0,
-    ]
+    crate::geometry::centroid(&mesh.triangles[t].map(|v| mesh.points[v as usize]))
 }

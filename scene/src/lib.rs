@@ -4,6 +4,7 @@
 
 pub mod discretisation;
 pub mod error;
+pub mod geometry;
 pub mod load;
 pub mod mesh;
 pub mod model;

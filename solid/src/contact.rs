@@ -149,9 +149,7 @@ impl FullContact {
         let mut k = vec![0.0; mass.len()];
         for tri in &disc.triangles {
             let p = tri.map(|n| disc.nodes[n as usize]);
-            let area = 0.5
-                * ((p[1][0] - p[0][0]) * (p[2][1] - p[0][1])
-                    - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]));
+            let area = fdem_scene::geometry::signed_area(&p);
             if area <= 0.0 {
                 continue;
             }
@@ -171,7 +169,8 @@ impl FullContact {
     }
 }
 
-fn smallest_edge(disc: &Discretisation) -> f64 {
+/// The smallest edge of any triangle, m.
+pub(crate) fn smallest_edge(disc: &Discretisation) -> f64 {
     let mut h = f64::INFINITY;
     for t in &disc.triangles {
         let p = t.map(|n| disc.nodes[n as usize]);

@@ -79,8 +79,7 @@ impl Mesh {
 
     /// Signed area of triangle `t`, m² (> 0 for counter-clockwise).
     pub fn area(&self, t: usize) -> f64 {
-        let [a, b, c] = self.triangles[t].map(|v| self.points[v as usize]);
-        0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]))
+        crate::geometry::signed_area(&self.triangles[t].map(|v| self.points[v as usize]))
     }
 }
 

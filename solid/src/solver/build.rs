@@ -285,10 +285,7 @@ impl SolidSolver {
         for iv in &solid.initial_velocity {
             for tri in &s.triangles.nodes {
                 let p = tri.map(|n| s.x[n as usize]);
-                let c = [
-                    (p[0][0] + p[1][0] + p[2][0]) / 3.0,
-                    (p[0][1] + p[1][1] + p[2][1]) / 3.0,
-                ];
+                let c = fdem_scene::geometry::centroid(&p);
                 if fdem_scene::mesh::point_in_polygon(c, &iv.region) {
                     for &n in tri {
                         s.v[n as usize] = iv.velocity;

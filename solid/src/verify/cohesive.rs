@@ -99,6 +99,7 @@ fn ramp(t: f64) -> f64 {
 }
 
 /// What a failure test measured.
+#[derive(Default)]
 struct Failure {
     peak: f64,
     dissipated: f64,
@@ -162,13 +163,7 @@ fn tension(b: &Bar, opts: &CaseOptions) -> Result<Failure> {
         / V_TENSION;
     let max_steps = (2.0 * (expected_end + RAMP) / s.dt()) as u64;
     let dt = s.dt();
-    let mut f = Failure {
-        peak: 0.0,
-        dissipated: 0.0,
-        steps: 0,
-        all_broken: false,
-        curve: vec![],
-    };
+    let mut f = Failure::default();
     let mut u = 0.0;
     let mut after_break = 0u64;
     while f.steps < max_steps {
@@ -288,13 +283,7 @@ fn shear(b: &Bar, sigma_n: f64, opts: &CaseOptions) -> Result<Failure> {
     let max_steps = (2.0 * range / V_SHEAR / s.dt()) as u64;
     s.prescribe_velocity(&up, FIX_X, [V_SHEAR, 0.0]);
     let dt = s.dt();
-    let mut f = Failure {
-        peak: 0.0,
-        dissipated: 0.0,
-        steps: 0,
-        all_broken: false,
-        curve: vec![],
-    };
+    let mut f = Failure::default();
     let mut slip = 0.0;
     let mut after_break = 0u64;
     while f.steps < max_steps {

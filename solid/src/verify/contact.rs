@@ -3,19 +3,9 @@
 //! the tolerance) and compares with a closed-form prediction.
 
 use super::{load, solver};
+use fdem_scene::geometry::{centroid, signed_area as tri_area};
 use fdem_scene::report::{timed, CaseOptions, Report, Row};
 use fdem_scene::{Model, Result};
-
-fn tri_area(p: [[f64; 2]; 3]) -> f64 {
-    0.5 * ((p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]))
-}
-
-fn centroid(p: [[f64; 2]; 3]) -> [f64; 2] {
-    [
-        (p[0][0] + p[1][0] + p[2][0]) / 3.0,
-        (p[0][1] + p[1][1] + p[2][1]) / 3.0,
-    ]
-}
 
 /// FDEM nodes (model ids) of the triangles whose centroid satisfies `inside`.
 fn nodes_where(model: &Model, inside: impl Fn([f64; 2]) -> bool) -> Vec<u32> {
@@ -23,7 +13,7 @@ fn nodes_where(model: &Model, inside: impl Fn([f64; 2]) -> bool) -> Vec<u32> {
     let mut out: Vec<u32> = d
         .triangles
         .iter()
-        .filter(|t| inside(centroid(t.map(|n| d.nodes[n as usize]))))
+        .filter(|t| inside(centroid(&t.map(|n| d.nodes[n as usize]))))
         .flatten()
         .copied()
         .collect();
@@ -85,15 +75,15 @@ fn rest(model: &Model, opts: &CaseOptions) -> Result<(f64, f64, f64)> {
         let l2 = (pa[0] - pb[0]).powi(2) + (pa[1] - pb[1]).powi(2);
         let k: f64 = d.joints.triangles[j]
             .iter()
-            .map(|&t| 3.0 * l2 / (2.0 * tri_area(tri_pts(t))))
+            .map(|&t| 3.0 * l2 / (2.0 * tri_area(&tri_pts(t))))
             .sum();
         k_sum += k;
         edges.push((j, k));
     }
     let top_area: f64 = (0..d.triangles.len() as u32)
         .map(tri_pts)
-        .filter(|p| centroid(*p)[1] > 0.1)
-        .map(tri_area)
+        .filter(|p| centroid(p)[1] > 0.1)
+        .map(|p| tri_area(&p))
         .sum();
     let weight = solid.density * solid.gravity[1].abs() * top_area;
     let predicted = weight / (p * k_sum);
@@ -291,17 +281,7 @@ fn fragment(model: &Model, opts: &CaseOptions) -> Result<(f64, f64, f64, f64)> {
     });
     let half_width = 0.08;
     let expected = 2.0 * (r * r - half_width * half_width).sqrt();
-    let h_min = {
-        let d = &model.disc;
-        d.triangles
-            .iter()
-            .flat_map(|t| {
-                let p = t.map(|n| d.nodes[n as usize]);
-                (0..3)
-                    .map(move |e| (p[e][0] - p[(e + 1) % 3][0]).hypot(p[e][1] - p[(e + 1) % 3][1]))
-            })
-            .fold(f64::INFINITY, f64::min)
-    };
+    let h_min = crate::contact::smallest_edge(&model.disc);
     // The hole wall without the fragment's own faces (its arc is part of hole:0).
     let wall: Vec<[u32; 2]> = model.disc.faces["hole:0"]
         .iter()

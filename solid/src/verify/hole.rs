@@ -2,6 +2,7 @@
 
 use super::{load, plot, polar, solver};
 use fdem_plot::{Series, Style};
+use fdem_scene::geometry::centroid;
 use fdem_scene::report::{timed, CaseOptions, Report, Row};
 use fdem_scene::{Error, Result};
 
@@ -143,13 +144,6 @@ fn triangle_points(m: &fdem_scene::Model) -> Vec<[[f64; 2]; 3]> {
         .iter()
         .map(|n| n.map(|k| m.disc.nodes[k as usize]))
         .collect()
-}
-
-fn centroid(p: &[[f64; 2]; 3]) -> [f64; 2] {
-    [
-        (p[0][0] + p[1][0] + p[2][0]) / 3.0,
-        (p[0][1] + p[1][1] + p[2][1]) / 3.0,
-    ]
 }
 
 /// Average of a stress field over a triangle (edge-midpoint rule, exact for quadratics): what a
