@@ -245,3 +245,67 @@ fn print_report(r: &Report) {
         println!("  wrote {f}");
     }
 }
+
+/// `fdem run`: prints the summary's key figures on stderr.
+pub fn run(opts: &crate::run::RunOptions) -> Result<ExitCode> {
+    let s = crate::run::run(opts)?;
+    eprintln!(
+        "{}: {} windows, {} solid steps to t = {:.4e} s in {:.2} s (solid {:.2} s, fluid {:.2} s, exchange {:.2} s, log {:.2} s, output {:.2} s){}; {} broken joints; injection pressure {} Pa; wrote {}",
+        s.scene.display(),
+        s.windows,
+        s.steps,
+        s.time,
+        s.wall_s,
+        s.wall_split.solid_s,
+        s.wall_split.fluid_s,
+        s.wall_split.exchange_s,
+        s.wall_split.logging_s,
+        s.wall_split.output_s,
+        if s.stopped_by_max_steps { " (stopped by --max-steps)" } else { "" },
+        s.broken_joints.unwrap_or(0),
+        s.injection_pressure.map(|p| format!("{p:.4e}")).unwrap_or_else(|| "–".into()),
+        s.out.join("summary.json").display(),
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `fdem replay`: the JSON report on stdout; exit 1 when the outputs differ.
+pub fn replay(opts: &crate::replay::ReplayOptions) -> Result<ExitCode> {
+    let r = crate::replay::replay(opts)?;
+    let text = serde_json::to_string_pretty(&r).map_err(|e| Error::Other(e.to_string()))?;
+    println!("{text}");
+    Ok(if r.ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
+}
+
+fn print_json(v: &impl serde::Serialize) -> Result<()> {
+    let text = serde_json::to_string_pretty(v).map_err(|e| Error::Other(e.to_string()))?;
+    println!("{text}");
+    Ok(())
+}
+
+/// `fdem log info`.
+pub fn log_info(log: &Path) -> Result<ExitCode> {
+    print_json(&crate::log::info(log)?)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `fdem log doctor`: exit 1 on a damaged log.
+pub fn log_doctor(log: &Path) -> Result<ExitCode> {
+    let r = crate::log::doctor(log)?;
+    print_json(&r)?;
+    Ok(if r.ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
+}
+
+/// `fdem log recover`.
+pub fn log_recover(log: &Path, out: &Path) -> Result<ExitCode> {
+    print_json(&crate::log::recover(log, out)?)?;
+    Ok(ExitCode::SUCCESS)
+}

@@ -2,3 +2,11 @@
 
 pub mod cases;
 pub mod cli;
+pub mod external;
+pub mod inprocess;
+pub mod log;
+pub mod participant;
+pub mod replay;
+pub mod run;
+pub mod scheme;
+pub mod tips;

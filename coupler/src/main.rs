@@ -38,6 +38,90 @@ enum Command {
     Verify(CaseCommand),
     /// Run benchmarks (release builds; timing is reported, never asserted).
     Bench(CaseCommand),
+    /// Run a scene: the coupled solid and fluid, with VTU fields, PNG snapshots, the coupling
+    /// log (MCAP) and summary.json.
+    Run(RunArgs),
+    /// Drive one participant with the other's logged outputs and report where it differs.
+    Replay(ReplayArgs),
+    /// Inspect, check or repair a coupling log.
+    Log {
+        #[command(subcommand)]
+        command: LogCommand,
+    },
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    /// Scene file (TOML).
+    scene: PathBuf,
+    /// Output folder (default: `[output] dir`, else out/<scene name>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Stop after this many solid steps.
+    #[arg(long)]
+    max_steps: Option<u64>,
+    /// Solid steps per sync window (overrides `[coupling] sync_steps`).
+    #[arg(long)]
+    sync_steps: Option<u64>,
+    /// Field output every N windows (overrides `[output] interval`).
+    #[arg(long)]
+    output_every: Option<u64>,
+    /// Run the fluid as an external process (a shell command speaking docs/external.md).
+    #[arg(long, value_name = "CMD")]
+    fluid_exec: Option<String>,
+    /// Solver threads (0 = all cores).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Write no coupling log.
+    #[arg(long)]
+    no_log: bool,
+    /// Leave wall-clock timing out of the log, so identical runs give byte-identical logs.
+    #[arg(long)]
+    no_timing: bool,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(clap::Args)]
+struct ReplayArgs {
+    /// Coupling log (MCAP) of a run.
+    log: PathBuf,
+    /// The participant to replay.
+    #[arg(long, value_enum)]
+    participant: ReplayRole,
+    /// Build the participant from this scene instead of the one recorded in the log.
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// Run the participant as an external process (docs/external.md).
+    #[arg(long, value_name = "CMD")]
+    exec: Option<String>,
+    /// Relative tolerance (0 = outputs must be bit-identical).
+    #[arg(long, default_value_t = 0.0)]
+    tol: f64,
+    /// Solver threads (0 = all cores).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum ReplayRole {
+    Solid,
+    Fluid,
+}
+
+#[derive(Subcommand)]
+enum LogCommand {
+    /// Topics, message counts, windows, attachments and metadata as JSON.
+    Info { log: PathBuf },
+    /// Check a log (structure, CRCs, decoding, complete windows); exits 1 if it is damaged.
+    Doctor { log: PathBuf },
+    /// Rewrite a truncated or damaged log into a valid one keeping every complete window.
+    Recover {
+        log: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 #[derive(clap::Args)]
@@ -74,6 +158,34 @@ fn main() -> ExitCode {
             c.json,
             &c.opts,
         ),
+        Command::Run(a) => cli::run(&fdem_coupler::run::RunOptions {
+            scene: a.scene,
+            out: a.out,
+            max_steps: a.max_steps,
+            threads: a.threads,
+            quiet: a.quiet,
+            no_log: a.no_log,
+            no_timing: a.no_timing,
+            output_every: a.output_every,
+            fluid_exec: a.fluid_exec,
+            sync_steps: a.sync_steps,
+        }),
+        Command::Replay(a) => cli::replay(&fdem_coupler::replay::ReplayOptions {
+            log: a.log,
+            role: match a.participant {
+                ReplayRole::Solid => fdem_coupler::participant::Role::Solid,
+                ReplayRole::Fluid => fdem_coupler::participant::Role::Fluid,
+            },
+            scene: a.scene,
+            exec: a.exec,
+            tol: a.tol,
+            threads: a.threads,
+        }),
+        Command::Log { command } => match command {
+            LogCommand::Info { log } => cli::log_info(&log),
+            LogCommand::Doctor { log } => cli::log_doctor(&log),
+            LogCommand::Recover { log, out } => cli::log_recover(&log, &out),
+        },
     };
     match result {
         Ok(code) => code,

@@ -7,6 +7,9 @@ pub use plotters::style::RGBColor;
 use std::path::Path;
 use std::sync::Once;
 
+mod segments;
+pub use segments::{colormap, save_segments_png, Segment};
+
 static FONT: Once = Once::new();
 
 fn ensure_font() {

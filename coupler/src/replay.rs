@@ -1,0 +1,300 @@
+//! `fdem replay`: drives one participant with the other's logged outputs, window by window, and
+//! compares what it produces with what the log recorded (DESIGN §9).
+//!
+//! Which logged window feeds which input follows the scheme of the run (`docs/coupling.md`):
+//! the solid of window w always received the pressure of window w − 1; the fluid received the
+//! apertures of window w (Gauss–Seidel) or w − 1 (Jacobi). The replayed solid takes its own
+//! steps (they depend only on its inputs), and the replay checks that its window ends at the
+//! logged time bit for bit.
+
+use crate::inprocess::{FluidParticipant, SolidParticipant};
+use crate::log::{LogReader, Topic, Window as LogWindow};
+use crate::participant::{Exchange, Participant, Role, Window};
+use fdem_scene::scene::CouplingScheme;
+use fdem_scene::{Error, Model, Result};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// What to replay.
+#[derive(Debug, Clone)]
+pub struct ReplayOptions {
+    pub log: PathBuf,
+    pub role: Role,
+    /// Scene to build the participant from (default: the scene path recorded in the log).
+    pub scene: Option<PathBuf>,
+    /// Run the participant as an external process instead of in-process.
+    pub exec: Option<String>,
+    /// Tolerance on |replayed − logged| / max(|logged|, tiny) (0 = bit-identical).
+    pub tol: f64,
+    pub threads: usize,
+}
+
+/// Largest differences of one variable over the replay.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct VarDiff {
+    pub max_abs: f64,
+    pub max_rel: f64,
+    /// Entries that differ at all (bitwise).
+    pub differing: u64,
+}
+
+/// The first place where the replay departed from the log.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Mismatch {
+    pub window: u64,
+    pub variable: String,
+    pub index: usize,
+    pub logged: f64,
+    pub replayed: f64,
+}
+
+/// The JSON report of a replay.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ReplayReport {
+    pub log: PathBuf,
+    pub participant: Role,
+    pub label: String,
+    pub scheme: String,
+    pub windows: u64,
+    pub tol: f64,
+    pub ok: bool,
+    pub first_mismatch: Option<Mismatch>,
+    pub variables: BTreeMap<String, VarDiff>,
+    /// The replay stopped early (participant error), with the message.
+    pub error: Option<String>,
+}
+
+pub fn replay(opts: &ReplayOptions) -> Result<ReplayReport> {
+    let reader = LogReader::open(&opts.log)?;
+    let meta = reader.metadata();
+    let scheme = match meta.get("scheme").map(String::as_str) {
+        Some("Jacobi") => CouplingScheme::Jacobi,
+        Some("GaussSeidel") | None => CouplingScheme::GaussSeidel,
+        Some(other) => {
+            return Err(Error::Other(format!(
+                "{}: coupling scheme {other:?} cannot be replayed",
+                opts.log.display()
+            )))
+        }
+    };
+    let scene = match (&opts.scene, meta.get("scene")) {
+        (Some(s), _) => s.clone(),
+        (None, Some(s)) => PathBuf::from(s),
+        (None, None) => {
+            return Err(Error::Other(format!(
+                "{}: the log does not name its scene; pass --scene",
+                opts.log.display()
+            )))
+        }
+    };
+    let model = Model::load(&scene).map_err(|e| {
+        Error::Other(format!(
+            "{e} (replaying {}: pass --scene if the scene moved)",
+            opts.log.display()
+        ))
+    })?;
+    let windows: Vec<LogWindow> = reader
+        .windows()
+        .into_iter()
+        .filter(|w| w.complete)
+        .collect();
+    let first = windows.first().ok_or_else(|| {
+        Error::Other(format!(
+            "{}: the log holds no complete window",
+            opts.log.display()
+        ))
+    })?;
+    check_sizes(&opts.log, first, &model)?;
+    let mut p = participant(opts, &model, &scene)?;
+    let mut report = ReplayReport {
+        log: opts.log.clone(),
+        participant: opts.role,
+        label: p.label(),
+        scheme: format!("{scheme:?}"),
+        windows: 0,
+        tol: opts.tol,
+        ok: true,
+        first_mismatch: None,
+        variables: BTreeMap::new(),
+        error: None,
+    };
+    let mut ex = Exchange::sized(model.network.n_edges(), model.network.n_nodes());
+    let mut mine = ex.clone();
+    // Window 0: the initial outputs.
+    p.get_outputs(&mut mine)?;
+    compare(&mut report, opts.role, 0, first, &mine, opts.tol);
+    for k in 1..windows.len() {
+        let (prev, cur) = (&windows[k - 1], &windows[k]);
+        let step = replay_window(opts.role, scheme, p.as_mut(), prev, cur, &mut ex, &mut mine);
+        if let Err(e) = step {
+            report.error = Some(format!("window {}: {e}", cur.index));
+            report.ok = false;
+            break;
+        }
+        compare(&mut report, opts.role, cur.index, cur, &mine, opts.tol);
+        report.windows = cur.index;
+    }
+    p.finish()?;
+    Ok(report)
+}
+
+/// One window: feed the logged inputs, advance, read the outputs into `mine`.
+fn replay_window(
+    role: Role,
+    scheme: CouplingScheme,
+    p: &mut dyn Participant,
+    prev: &LogWindow,
+    cur: &LogWindow,
+    ex: &mut Exchange,
+    mine: &mut Exchange,
+) -> Result<()> {
+    let mut w = Window {
+        index: cur.index,
+        iteration: 0,
+        t0: cur.t0,
+        t1: cur.t1,
+        steps: 0,
+        dt: 0.0,
+    };
+    match role {
+        Role::Solid => {
+            fill_solid(ex, prev)?;
+            // A solid-only run logs no pressure: the solid ran unloaded by fluid.
+            ex.pressure =
+                field(prev, Topic::Pressure).unwrap_or_else(|_| vec![0.0; ex.pressure.len()]);
+            let dt = p.step(ex)?.unwrap_or(0.0);
+            w.dt = dt;
+            w.steps = ((cur.t1 - cur.t0) / dt).round().max(1.0) as u64;
+            let mut t = cur.t0;
+            for _ in 0..w.steps {
+                t += dt;
+            }
+            if t != cur.t1 {
+                return Err(Error::Other(format!(
+                    "the replayed solid's window ends at t = {t:e} s, the log's at {:e} s (its time step differs)",
+                    cur.t1
+                )));
+            }
+        }
+        Role::Fluid => {
+            let src = if scheme == CouplingScheme::Jacobi {
+                prev
+            } else {
+                cur
+            };
+            fill_solid(ex, src)?;
+        }
+    }
+    p.set_inputs(ex)?;
+    p.advance(&w)?;
+    p.get_outputs(mine)
+}
+
+fn fill_solid(ex: &mut Exchange, w: &LogWindow) -> Result<()> {
+    ex.aperture_start = field(w, Topic::ApertureStart)?;
+    ex.aperture_end = field(w, Topic::ApertureEnd)?;
+    ex.edge_length = field(w, Topic::EdgeLength)?;
+    ex.broken = field(w, Topic::Broken)?.iter().map(|&b| b != 0.0).collect();
+    Ok(())
+}
+
+/// The dense array of `topic` in a logged window (a log without a fluid has no pressure: 0).
+fn field(w: &LogWindow, topic: Topic) -> Result<Vec<f64>> {
+    match w.fields.get(&topic) {
+        Some(v) => Ok(v.clone()),
+        None => Err(Error::Other(format!(
+            "window {}: the log has no {} array",
+            w.index,
+            topic.name()
+        ))),
+    }
+}
+
+fn participant(opts: &ReplayOptions, model: &Model, scene: &Path) -> Result<Box<dyn Participant>> {
+    if let Some(cmd) = &opts.exec {
+        let dir = std::env::temp_dir().join(format!("fdem-replay-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+        let net = dir.join("network.json");
+        let text = serde_json::to_string(&model.network.to_json())
+            .map_err(|e| Error::Other(e.to_string()))?;
+        std::fs::write(&net, text).map_err(|e| Error::io(&net, e))?;
+        let scene = std::fs::canonicalize(scene).map_err(|e| Error::io(scene, e))?;
+        return Ok(Box::new(crate::external::ExternalParticipant::spawn(
+            cmd,
+            opts.role,
+            &scene,
+            &net,
+            model.network.n_nodes(),
+            model.network.n_edges(),
+        )?));
+    }
+    Ok(match opts.role {
+        Role::Solid => Box::new(SolidParticipant::new(model, opts.threads)?),
+        Role::Fluid => Box::new(FluidParticipant::new(model)?),
+    })
+}
+
+fn check_sizes(log: &Path, w: &LogWindow, model: &Model) -> Result<()> {
+    let (ne, nn) = (model.network.n_edges(), model.network.n_nodes());
+    let ae = field(w, Topic::ApertureStart)?.len();
+    let pn = field(w, Topic::Pressure).map_or(nn, |v| v.len());
+    if ae != ne || pn != nn {
+        return Err(Error::Other(format!(
+            "{}: the log's arrays have {ae} edges and {pn} nodes, the scene's network {ne} and {nn}: not the same scene or mesh",
+            log.display()
+        )));
+    }
+    Ok(())
+}
+
+/// Compares the participant's outputs with the logged ones of window `w`.
+fn compare(r: &mut ReplayReport, role: Role, index: u64, w: &LogWindow, mine: &Exchange, tol: f64) {
+    let broken: Vec<f64> = mine.broken.iter().map(|&b| b as u8 as f64).collect();
+    let vars: Vec<(Topic, &[f64])> = match role {
+        Role::Solid => vec![
+            (Topic::ApertureStart, &mine.aperture_start),
+            (Topic::ApertureEnd, &mine.aperture_end),
+            (Topic::EdgeLength, &mine.edge_length),
+            (Topic::Broken, &broken),
+        ],
+        Role::Fluid => vec![(Topic::Pressure, &mine.pressure)],
+    };
+    for (topic, got) in vars {
+        let name = topic.name().to_string();
+        let d = r.variables.entry(name.clone()).or_default();
+        let logged = match field(w, topic) {
+            Ok(v) => v,
+            Err(e) => {
+                r.ok = false;
+                r.error.get_or_insert(e.to_string());
+                continue;
+            }
+        };
+        for (i, (&a, &b)) in logged.iter().zip(got).enumerate() {
+            if a.to_bits() == b.to_bits() {
+                continue;
+            }
+            d.differing += 1;
+            let abs = (a - b).abs();
+            let rel = abs / a.abs().max(f64::MIN_POSITIVE);
+            d.max_abs = d.max_abs.max(abs);
+            d.max_rel = d.max_rel.max(rel);
+            let within = tol > 0.0 && rel <= tol;
+            if !within {
+                r.ok = false;
+                if r.first_mismatch.is_none() {
+                    r.first_mismatch = Some(Mismatch {
+                        window: index,
+                        variable: name.clone(),
+                        index: i,
+                        logged: a,
+                        replayed: b,
+                    });
+                }
+            }
+        }
+        if logged.len() != got.len() {
+            r.ok = false;
+        }
+    }
+}

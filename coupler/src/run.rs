@@ -1,0 +1,387 @@
+//! `fdem run`: the product's main job. Builds the participants of a scene, couples them over
+//! sync windows, writes VTU/PVD fields and PNG snapshots at the output times, the coupling log
+//! (MCAP, DESIGN §9) and `summary.json`.
+
+use crate::inprocess::{FluidParticipant, SolidParticipant};
+use crate::log::{
+    Diagnostics as LogDiagnostics, Event, EventKind, LogWriter, Timing, Topic, WriterOptions,
+};
+use crate::participant::{Exchange, Participant, Window};
+use crate::scheme::Coupler;
+use crate::tips::{fracture_tips, snapshot_png};
+use fdem_scene::{Error, Model, Result};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// What `fdem run` was asked to do.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    pub scene: PathBuf,
+    /// Output folder (default: `[output] dir`, else `out/<scene name>`).
+    pub out: Option<PathBuf>,
+    /// Stop after this many solid steps (a quick look; CI).
+    pub max_steps: Option<u64>,
+    /// Solver threads (0 = all cores).
+    pub threads: usize,
+    /// No progress bar.
+    pub quiet: bool,
+    /// No coupling log.
+    pub no_log: bool,
+    /// Leave the non-deterministic `/timing` topic out of the log (byte-identical logs).
+    pub no_timing: bool,
+    /// Field output every N windows (overrides `[output] interval`).
+    pub output_every: Option<u64>,
+    /// Run the fluid as an external process speaking the protocol of `docs/external.md`.
+    pub fluid_exec: Option<String>,
+    /// Overrides `[coupling] sync_steps`.
+    pub sync_steps: Option<u64>,
+}
+
+/// What a run produced (also written to `summary.json`).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct RunSummary {
+    pub scene: PathBuf,
+    pub out: PathBuf,
+    pub settings: serde_json::Value,
+    pub mesh: serde_json::Value,
+    pub windows: u64,
+    pub steps: u64,
+    pub time: f64,
+    pub stopped_by_max_steps: bool,
+    pub wall_s: f64,
+    pub wall_split: crate::scheme::WallTimes,
+    pub log: Option<serde_json::Value>,
+    pub broken_joints: Option<u64>,
+    pub injection_pressure: Option<f64>,
+    pub injected_volume: Option<f64>,
+    pub wetted_length: Option<f64>,
+    pub kinetic_energy: Option<f64>,
+    pub fracture_tips: Vec<[f64; 2]>,
+    pub outputs: Vec<serde_json::Value>,
+}
+
+/// Runs a scene.
+pub fn run(opts: &RunOptions) -> Result<RunSummary> {
+    let wall0 = Instant::now();
+    let model = Model::load(&opts.scene)?;
+    let scene = &model.scene.scene;
+    let out = opts.out.clone().unwrap_or_else(|| {
+        if scene.output.dir.is_empty() {
+            PathBuf::from("out").join(model.scene.name())
+        } else {
+            PathBuf::from(&scene.output.dir)
+        }
+    });
+    std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, e))?;
+    let network_json = serde_json::to_string_pretty(&model.network.to_json())
+        .map_err(|e| Error::Other(e.to_string()))?;
+    let network_path = out.join("network.json");
+    std::fs::write(&network_path, &network_json).map_err(|e| Error::io(&network_path, e))?;
+
+    let solid = SolidParticipant::new(&model, opts.threads)?;
+    for w in &solid.solver.warnings {
+        eprintln!("fdem: warning: {w}");
+    }
+    let fluid: Option<Box<dyn Participant>> = match (&scene.fluid, &opts.fluid_exec) {
+        (None, Some(_)) => {
+            return Err(model.scene.error(
+                "fluid",
+                "--fluid-exec needs a [fluid] section (the network and its boundary conditions come from it)",
+            ))
+        }
+        (None, None) => None,
+        (Some(_), None) => Some(Box::new(FluidParticipant::new(&model)?)),
+        (Some(_), Some(cmd)) => Some(Box::new(crate::external::ExternalParticipant::spawn(
+            cmd,
+            crate::participant::Role::Fluid,
+            &absolute(&opts.scene)?,
+            &absolute(&network_path)?,
+            model.network.n_nodes(),
+            model.network.n_edges(),
+        )?)),
+    };
+    let coupling = &scene.coupling;
+    let sync_steps = opts.sync_steps.unwrap_or(coupling.sync_steps);
+    let kw = scene.fluid.as_ref().map(|f| f.bulk_modulus).unwrap_or(0.0);
+    let sizes = (model.network.n_edges(), model.network.n_nodes());
+    let mut c = Coupler::new(
+        Box::new(solid),
+        fluid,
+        coupling.scheme,
+        sync_steps,
+        sizes,
+        kw,
+    )?;
+
+    let log_path = out.join(if scene.output.log.is_empty() {
+        "coupling.mcap"
+    } else {
+        scene.output.log.as_str()
+    });
+    let settings = serde_json::json!({
+        "scheme": coupling.scheme,
+        "sync_steps": sync_steps,
+        "threads": opts.threads,
+        "max_steps": opts.max_steps,
+        "solid": c.solid.label(),
+        "fluid": c.fluid.as_ref().map(|f| f.label()),
+        "fluid_scheme": scene.fluid.as_ref().map(|f| f.scheme),
+        "end_time": scene.time.end,
+        "end_steps": scene.time.steps,
+    });
+    let mut log = if opts.no_log {
+        None
+    } else {
+        let metadata = vec![
+            ("scene".to_string(), opts.scene.display().to_string()),
+            ("scheme".to_string(), format!("{:?}", coupling.scheme)),
+            ("sync_steps".to_string(), sync_steps.to_string()),
+            ("n_nodes".to_string(), sizes.1.to_string()),
+            ("n_edges".to_string(), sizes.0.to_string()),
+            ("settings".to_string(), settings.to_string()),
+        ];
+        let mut w = LogWriter::create(
+            &log_path,
+            WriterOptions {
+                timing: !opts.no_timing,
+                metadata,
+                ..Default::default()
+            },
+            model.scene.text.as_bytes(),
+            network_json.as_bytes(),
+        )?;
+        log_window(&mut w, &c, &Window::initial())?;
+        w.end_window()?;
+        Some(w)
+    };
+
+    // Run length.
+    let end_time = (scene.time.end > 0.0).then_some(scene.time.end);
+    let mut step_budget = match (end_time, scene.time.steps) {
+        (Some(_), _) => u64::MAX,
+        (None, n) if n > 0 => n,
+        _ => {
+            return Err(model.scene.error(
+                "time",
+                "give [time] end (s) or steps: the run has no length",
+            ))
+        }
+    };
+    let mut stopped = false;
+    if let Some(m) = opts.max_steps {
+        if m < step_budget {
+            step_budget = m;
+            stopped = true;
+        }
+    }
+
+    let mut outputs = vec![];
+    let context = crate::tips::context_lines(&model);
+    let write_output = |c: &mut Coupler, k: usize| -> Result<serde_json::Value> {
+        let t = Instant::now();
+        let files = c.solid.write_fields(&out)?;
+        let png = out.join(format!("network_{k:05}.png"));
+        if let Err(e) = snapshot_png(&model, &context, &c.ex, c.time, &png) {
+            eprintln!("fdem: warning: {e}");
+        }
+        c.wall.output_s += t.elapsed().as_secs_f64();
+        Ok(serde_json::json!({"t": c.time, "window": c.window, "files": files, "png": png}))
+    };
+    outputs.push(write_output(&mut c, 0)?);
+    let interval = scene.output.interval;
+    let mut next_output = interval;
+
+    let bar = progress(opts.quiet, end_time.is_some(), step_budget);
+    let t_loop = Instant::now();
+    loop {
+        let remaining = step_budget - c.steps;
+        if remaining == 0 || end_time.is_some_and(|e| c.time >= e) {
+            break;
+        }
+        let mut w = c.next_window(remaining)?;
+        if let Some(e) = end_time {
+            let left = ((e - w.t0) / w.dt).ceil().max(1.0) as u64;
+            if left < w.steps {
+                w = c.next_window(left)?;
+            }
+        }
+        if let Err(err) = c.advance(&w) {
+            if let Some(l) = log.as_mut() {
+                let _ = l.event(&event(&w, EventKind::Diverged, err.to_string()));
+                let _ = l.end_window();
+            }
+            bar.abandon();
+            return Err(err);
+        }
+        let last = c.steps >= step_budget || end_time.is_some_and(|e| c.time >= e);
+        if let Some(l) = log.as_mut() {
+            let t = Instant::now();
+            log_window(l, &c, &w)?;
+            if last {
+                l.event(&event(&w, EventKind::End, String::new()))?;
+            }
+            if !opts.no_timing {
+                l.timing(&Timing {
+                    window: w.index,
+                    solid_s: c.wall.solid_s,
+                    fluid_s: c.wall.fluid_s,
+                    exchange_s: c.wall.exchange_s,
+                    logging_s: c.wall.logging_s,
+                })?;
+            }
+            l.end_window()?;
+            c.wall.logging_s += t.elapsed().as_secs_f64();
+        }
+        let due = match opts.output_every {
+            Some(n) => c.window % n.max(1) == 0,
+            None => interval > 0.0 && c.time >= next_output,
+        };
+        if due {
+            while interval > 0.0 && next_output <= c.time {
+                next_output += interval;
+            }
+            outputs.push(write_output(&mut c, outputs.len())?);
+        }
+        let d = c.diagnostics();
+        let pos = match end_time {
+            Some(e) => (1000.0 * c.time / e).min(1000.0) as u64,
+            None => c.steps,
+        };
+        bar.set_position(pos);
+        bar.set_message(format!(
+            "t = {:.4e} s, {:.0} steps/s, broken {}, p_inj = {:.3e} Pa",
+            c.time,
+            c.steps as f64 / t_loop.elapsed().as_secs_f64().max(1e-9),
+            d.broken.unwrap_or(0),
+            d.injection_pressure.unwrap_or(0.0),
+        ));
+    }
+    bar.finish_and_clear();
+    if outputs.last().and_then(|o| o["window"].as_u64()) != Some(c.window) {
+        outputs.push(write_output(&mut c, outputs.len())?);
+    }
+    let log_info = match log {
+        Some(l) => {
+            let bytes = l.bytes_written();
+            l.finish()?;
+            Some(serde_json::json!({
+                "file": log_path,
+                "bytes": bytes,
+                "bytes_per_window": bytes as f64 / (c.window + 1) as f64,
+            }))
+        }
+        None => None,
+    };
+    c.finish()?;
+    let d = c.diagnostics();
+    let summary = RunSummary {
+        scene: opts.scene.clone(),
+        out: out.clone(),
+        settings,
+        mesh: serde_json::json!({
+            "triangles": model.mesh.triangles.len(),
+            "vertices": model.mesh.points.len(),
+            "fdem_nodes": model.disc.n_nodes(),
+            "joints": model.disc.joints.len(),
+            "network_nodes": sizes.1,
+            "network_edges": sizes.0,
+        }),
+        windows: c.window,
+        steps: c.steps,
+        time: c.time,
+        stopped_by_max_steps: stopped && c.steps >= step_budget,
+        wall_s: wall0.elapsed().as_secs_f64(),
+        wall_split: c.wall,
+        log: log_info,
+        broken_joints: d.broken,
+        injection_pressure: d.injection_pressure,
+        injected_volume: d.injected_volume,
+        wetted_length: d.wetted_length,
+        kinetic_energy: d.kinetic_energy,
+        fracture_tips: fracture_tips(&model.network, &c.ex.broken),
+        outputs,
+    };
+    let path = out.join("summary.json");
+    let text = serde_json::to_string_pretty(&summary).map_err(|e| Error::Other(e.to_string()))?;
+    std::fs::write(&path, text + "\n").map_err(|e| Error::io(&path, e))?;
+    Ok(summary)
+}
+
+/// Records a window's exchanged arrays and diagnostics.
+fn log_window(l: &mut LogWriter, c: &Coupler, w: &Window) -> Result<()> {
+    let ex: &Exchange = &c.ex;
+    let (i, t0, t1) = (w.index, w.t0, w.t1);
+    l.event(&event(w, EventKind::Accept, String::new()))?;
+    l.field(
+        Topic::ApertureStart,
+        i,
+        w.iteration,
+        t0,
+        t1,
+        &ex.aperture_start,
+    )?;
+    l.field(Topic::ApertureEnd, i, w.iteration, t0, t1, &ex.aperture_end)?;
+    l.field(Topic::EdgeLength, i, w.iteration, t0, t1, &ex.edge_length)?;
+    l.broken(i, w.iteration, t0, t1, &ex.broken)?;
+    if c.fluid.is_some() {
+        l.field(Topic::Pressure, i, w.iteration, t0, t1, &ex.pressure)?;
+    }
+    let d = c.diagnostics();
+    l.diagnostics(&LogDiagnostics {
+        window: i,
+        t1,
+        broken: d.broken,
+        injection_pressure: d.injection_pressure,
+        injected_volume: d.injected_volume,
+        wetted_length: d.wetted_length,
+        kinetic_energy: d.kinetic_energy,
+    })
+}
+
+fn event(w: &Window, kind: EventKind, detail: String) -> Event {
+    Event {
+        window: w.index,
+        iteration: w.iteration,
+        t0: w.t0,
+        t1: w.t1,
+        kind,
+        detail,
+    }
+}
+
+fn progress(quiet: bool, by_time: bool, steps: u64) -> indicatif::ProgressBar {
+    if quiet {
+        return indicatif::ProgressBar::hidden();
+    }
+    let (len, unit) = if by_time {
+        (1000, "‰ of end time")
+    } else {
+        (steps, "steps")
+    };
+    let bar = indicatif::ProgressBar::new(len);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{{bar:30}} {{pos}}/{{len}} {unit} [{{elapsed_precise}} < {{eta_precise}}] {{msg}}"
+        ))
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar
+}
+
+fn absolute(p: &Path) -> Result<PathBuf> {
+    std::fs::canonicalize(p).map_err(|e| Error::io(p, e))
+}
+
+impl Window {
+    /// Window 0: the initial state.
+    pub fn initial() -> Window {
+        Window {
+            index: 0,
+            iteration: 0,
+            t0: 0.0,
+            t1: 0.0,
+            steps: 0,
+            dt: 0.0,
+        }
+    }
+}

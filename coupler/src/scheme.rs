@@ -1,0 +1,296 @@
+//! Explicit coupling schemes over sync windows of k solid steps (DESIGN §7).
+//!
+//! - **Gauss–Seidel**: the solid advances with the pressure of the last window, then the fluid
+//!   advances with the solid's new apertures (k = 1 is the paper's step-by-step staggering).
+//! - **Jacobi**: both advance from the last window's values (concurrently, on two threads).
+//!
+//! Window 0 is the initial state: both participants' outputs before any step. The exchange
+//! holds, after each window, the latest outputs of both sides; the log records them (see
+//! `docs/coupling.md` for which window's values each participant received).
+
+use crate::participant::{Diagnostics, Exchange, Participant, Role, Window};
+use fdem_scene::scene::CouplingScheme;
+use fdem_scene::{Error, Result};
+use std::time::Instant;
+
+/// Wall time spent per part of a run, s.
+#[derive(Debug, Clone, Copy, Default, serde::Serialize)]
+pub struct WallTimes {
+    pub solid_s: f64,
+    pub fluid_s: f64,
+    /// Copying arrays between the participants (get/set), s.
+    pub exchange_s: f64,
+    pub logging_s: f64,
+    pub output_s: f64,
+}
+
+/// The coupled pair and the state of the windows.
+pub struct Coupler {
+    pub solid: Box<dyn Participant>,
+    /// `None` for scenes without `[fluid]` (the solid runs alone, with its scene loads).
+    pub fluid: Option<Box<dyn Participant>>,
+    pub scheme: CouplingScheme,
+    /// Solid steps per window (k ≥ 1).
+    pub sync_steps: u64,
+    /// Latest outputs of both participants.
+    pub ex: Exchange,
+    /// Index of the last completed window (0 = the initial state).
+    pub window: u64,
+    pub time: f64,
+    pub steps: u64,
+    pub wall: WallTimes,
+    /// Bulk modulus of the fluid, Pa (bounds a credible pressure).
+    bulk_modulus: f64,
+    monitor: PressureMonitor,
+}
+
+impl Coupler {
+    /// Couples `solid` and `fluid` and gathers the initial outputs (window 0).
+    pub fn new(
+        mut solid: Box<dyn Participant>,
+        mut fluid: Option<Box<dyn Participant>>,
+        scheme: CouplingScheme,
+        sync_steps: u64,
+        sizes: (usize, usize),
+        bulk_modulus: f64,
+    ) -> Result<Coupler> {
+        if scheme == CouplingScheme::Implicit {
+            return Err(Error::Other(
+                "coupling.scheme = \"implicit\" is not available yet: use \"gauss-seidel\" or \"jacobi\" with a small coupling.sync_steps".into(),
+            ));
+        }
+        if sync_steps == 0 {
+            return Err(Error::Other(
+                "coupling.sync_steps must be at least 1".into(),
+            ));
+        }
+        check_role(solid.as_ref(), Role::Solid)?;
+        let mut ex = Exchange::sized(sizes.0, sizes.1);
+        solid.get_outputs(&mut ex)?;
+        if let Some(f) = fluid.as_mut() {
+            check_role(f.as_ref(), Role::Fluid)?;
+            f.get_outputs(&mut ex)?;
+        }
+        Ok(Coupler {
+            solid,
+            fluid,
+            scheme,
+            sync_steps,
+            ex,
+            window: 0,
+            time: 0.0,
+            steps: 0,
+            wall: WallTimes::default(),
+            bulk_modulus,
+            monitor: PressureMonitor::default(),
+        })
+    }
+
+    /// The window that would come next with at most `max_steps` solid steps (the last window
+    /// of a run may be shorter than k). Asks the solid for its step.
+    pub fn next_window(&mut self, max_steps: u64) -> Result<Window> {
+        let dt = self.solid.step(&self.ex)?.ok_or_else(|| {
+            Error::Other(format!(
+                "{}: gives no time step (a solid participant must)",
+                self.solid.label()
+            ))
+        })?;
+        let steps = self.sync_steps.min(max_steps).max(1);
+        // t1 is accumulated like the solid's own clock, so both sides agree bit for bit.
+        let mut t1 = self.time;
+        for _ in 0..steps {
+            t1 += dt;
+        }
+        Ok(Window {
+            index: self.window + 1,
+            iteration: 0,
+            t0: self.time,
+            t1,
+            steps,
+            dt,
+        })
+    }
+
+    /// Advances one window with the scheme. On error the state is that of the failure (the
+    /// run stops; nothing is written from it).
+    pub fn advance(&mut self, w: &Window) -> Result<()> {
+        let ctx = |e: Error, who: &str| {
+            Error::Other(format!(
+                "window {} (t = {:.6e} … {:.6e} s), {who}: {e}",
+                w.index, w.t0, w.t1
+            ))
+        };
+        let t = Instant::now();
+        self.solid
+            .set_inputs(&self.ex)
+            .map_err(|e| ctx(e, "solid"))?;
+        self.wall.exchange_s += t.elapsed().as_secs_f64();
+        match (self.scheme, self.fluid.as_mut()) {
+            (_, None) => {
+                let t = Instant::now();
+                self.solid.advance(w).map_err(|e| ctx(e, "solid"))?;
+                self.wall.solid_s += t.elapsed().as_secs_f64();
+                let t = Instant::now();
+                self.solid
+                    .get_outputs(&mut self.ex)
+                    .map_err(|e| ctx(e, "solid"))?;
+                self.wall.exchange_s += t.elapsed().as_secs_f64();
+            }
+            (CouplingScheme::Jacobi, Some(fluid)) => {
+                let t = Instant::now();
+                fluid.set_inputs(&self.ex).map_err(|e| ctx(e, "fluid"))?;
+                self.wall.exchange_s += t.elapsed().as_secs_f64();
+                let solid = &mut self.solid;
+                let ((rs, ts), (rf, tf)) = std::thread::scope(|s| {
+                    let h = s.spawn(|| timed(|| fluid.advance(w)));
+                    let a = timed(|| solid.advance(w));
+                    let b = h.join().unwrap_or_else(|_| {
+                        (Err(Error::Other("the fluid thread panicked".into())), 0.0)
+                    });
+                    (a, b)
+                });
+                self.wall.solid_s += ts;
+                self.wall.fluid_s += tf;
+                rs.map_err(|e| ctx(e, "solid"))?;
+                rf.map_err(|e| ctx(e, "fluid"))?;
+                let t = Instant::now();
+                self.solid
+                    .get_outputs(&mut self.ex)
+                    .map_err(|e| ctx(e, "solid"))?;
+                fluid
+                    .get_outputs(&mut self.ex)
+                    .map_err(|e| ctx(e, "fluid"))?;
+                self.wall.exchange_s += t.elapsed().as_secs_f64();
+            }
+            (_, Some(fluid)) => {
+                let t = Instant::now();
+                self.solid.advance(w).map_err(|e| ctx(e, "solid"))?;
+                self.wall.solid_s += t.elapsed().as_secs_f64();
+                let t = Instant::now();
+                self.solid
+                    .get_outputs(&mut self.ex)
+                    .map_err(|e| ctx(e, "solid"))?;
+                fluid.set_inputs(&self.ex).map_err(|e| ctx(e, "fluid"))?;
+                self.wall.exchange_s += t.elapsed().as_secs_f64();
+                let t = Instant::now();
+                fluid.advance(w).map_err(|e| ctx(e, "fluid"))?;
+                self.wall.fluid_s += t.elapsed().as_secs_f64();
+                let t = Instant::now();
+                fluid
+                    .get_outputs(&mut self.ex)
+                    .map_err(|e| ctx(e, "fluid"))?;
+                self.wall.exchange_s += t.elapsed().as_secs_f64();
+            }
+        }
+        self.window = w.index;
+        self.time = w.t1;
+        self.steps += w.steps;
+        self.check(w)
+    }
+
+    /// Diagnostics of both participants.
+    pub fn diagnostics(&self) -> Diagnostics {
+        let d = self.solid.diagnostics();
+        match &self.fluid {
+            Some(f) => d.merge(f.diagnostics()),
+            None => d,
+        }
+    }
+
+    /// Divergence of the coupling: non-finite exchanged values, an incredible pressure, or a
+    /// pressure change that grows geometrically window after window (the signature of an
+    /// unstable explicit staggering).
+    fn check(&mut self, w: &Window) -> Result<()> {
+        let cure = "Cure: a smaller coupling.sync_steps, fluid.scheme = \"implicit\", or (when available) coupling.scheme = \"implicit\"";
+        let ex = &self.ex;
+        for (name, a) in [
+            ("aperture_start", &ex.aperture_start),
+            ("aperture_end", &ex.aperture_end),
+            ("edge_length", &ex.edge_length),
+            ("pressure", &ex.pressure),
+        ] {
+            if let Some(i) = a.iter().position(|v| !v.is_finite()) {
+                return Err(Error::Other(format!(
+                    "window {} (t = {:.6e} s): the coupling diverged: {name}[{i}] = {}. {cure}",
+                    w.index, w.t1, a[i]
+                )));
+            }
+        }
+        if self.fluid.is_none() {
+            return Ok(());
+        }
+        let pmax = ex.pressure.iter().fold(0.0f64, |m, &p| m.max(p.abs()));
+        if pmax > 100.0 * self.bulk_modulus {
+            return Err(Error::Other(format!(
+                "window {} (t = {:.6e} s): the coupling diverged: pressure {pmax:.3e} Pa exceeds 100 × the fluid bulk modulus. {cure}",
+                w.index, w.t1
+            )));
+        }
+        if self.monitor.update(&ex.pressure, pmax) {
+            return Err(Error::Other(format!(
+                "window {} (t = {:.6e} s): the coupling diverged: the pressure change doubled in each of the last {} windows (an unstable explicit staggering). {cure}",
+                w.index,
+                w.t1,
+                PressureMonitor::WINDOWS
+            )));
+        }
+        Ok(())
+    }
+
+    /// Ends both participants.
+    pub fn finish(&mut self) -> Result<()> {
+        self.solid.finish()?;
+        if let Some(f) = self.fluid.as_mut() {
+            f.finish()?;
+        }
+        Ok(())
+    }
+}
+
+fn check_role(p: &dyn Participant, role: Role) -> Result<()> {
+    if p.role() != role {
+        return Err(Error::Other(format!(
+            "{} is a {} participant, but the {} was expected",
+            p.label(),
+            p.role().name(),
+            role.name()
+        )));
+    }
+    Ok(())
+}
+
+fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
+    let t = Instant::now();
+    let r = f();
+    (r, t.elapsed().as_secs_f64())
+}
+
+/// Watches max |p_w − p_{w−1}|: growth by 2× in each of `WINDOWS` windows in a row while the
+/// change is above 10% of the pressure scale is a divergence (a physical transient does not
+/// double its increment for that long at that size).
+#[derive(Debug, Default)]
+struct PressureMonitor {
+    last: Vec<f64>,
+    last_change: f64,
+    growing: u32,
+}
+
+impl PressureMonitor {
+    const WINDOWS: u32 = 8;
+
+    fn update(&mut self, p: &[f64], pmax: f64) -> bool {
+        if self.last.len() != p.len() {
+            self.last = p.to_vec();
+            return false;
+        }
+        let change = p
+            .iter()
+            .zip(&self.last)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        self.last.copy_from_slice(p);
+        let grows = change > 2.0 * self.last_change && change > 0.1 * pmax;
+        self.growing = if grows { self.growing + 1 } else { 0 };
+        self.last_change = change;
+        self.growing >= Self::WINDOWS
+    }
+}
