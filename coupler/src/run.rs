@@ -138,7 +138,12 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary> {
             ("sync_steps".to_string(), sync_steps.to_string()),
             ("n_nodes".to_string(), sizes.1.to_string()),
             ("n_edges".to_string(), sizes.0.to_string()),
-            ("settings".to_string(), settings.to_string()),
+            // Without the thread count: results (and so logs) do not depend on it.
+            ("settings".to_string(), {
+                let mut s = settings.clone();
+                s.as_object_mut().map(|o| o.remove("threads"));
+                s.to_string()
+            }),
         ];
         let mut w = LogWriter::create(
             &log_path,

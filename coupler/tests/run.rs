@@ -1,0 +1,227 @@
+//! The coupled run end to end, through the `fdem` executable: determinism across runs and
+//! thread counts, replay of both participants, detection of a perturbed participant, a run
+//! killed with SIGKILL and recovered, and the external-process fluid against the in-process one.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const FDEM: &str = env!("CARGO_BIN_EXE_fdem");
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn scene() -> PathBuf {
+    root().join("scenes/coupled_small.toml")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("fdem-run-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn fdem(args: &[&str]) -> Output {
+    let out = Command::new(FDEM).args(args).output().expect("run fdem");
+    out
+}
+
+fn ok(out: &Output) -> &Output {
+    assert!(
+        out.status.success(),
+        "fdem failed: {}\n{}",
+        String::from_utf8_lossy(&out.stderr),
+        String::from_utf8_lossy(&out.stdout)
+    );
+    out
+}
+
+fn run(dir: &Path, extra: &[&str]) {
+    let s = scene();
+    let mut args = vec![
+        "run",
+        s.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+        "--no-timing",
+    ];
+    args.extend_from_slice(extra);
+    ok(&fdem(&args));
+}
+
+fn json(out: &Output) -> serde_json::Value {
+    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
+}
+
+fn replay(log: &Path, who: &str, extra: &[&str]) -> (bool, serde_json::Value) {
+    let mut args = vec!["replay", log.to_str().unwrap(), "--participant", who];
+    args.extend_from_slice(extra);
+    let out = fdem(&args);
+    (out.status.success(), json(&out))
+}
+
+#[test]
+fn coupled_run_is_deterministic_across_runs_and_threads() {
+    let (a, b, c) = (tmp("det-a"), tmp("det-b"), tmp("det-c"));
+    run(&a, &["--max-steps", "1500", "--threads", "1"]);
+    run(&b, &["--max-steps", "1500", "--threads", "1"]);
+    run(&c, &["--max-steps", "1500", "--threads", "2"]);
+    let log = |d: &Path| std::fs::read(d.join("coupling.mcap")).unwrap();
+    let (la, lb, lc) = (log(&a), log(&b), log(&c));
+    assert!(la.len() > 10_000, "log suspiciously small: {} bytes", la.len());
+    assert!(la == lb, "two identical runs wrote different logs");
+    assert!(la == lc, "1 and 2 threads wrote different logs");
+    let sum = |d: &Path| -> serde_json::Value {
+        serde_json::from_slice(&std::fs::read(d.join("summary.json")).unwrap()).unwrap()
+    };
+    let (sa, sc) = (sum(&a), sum(&c));
+    for key in ["steps", "time", "broken_joints", "injected_volume", "fracture_tips"] {
+        assert_eq!(sa[key], sc[key], "summary {key} differs between thread counts");
+    }
+    assert_eq!(sa["steps"], 1500);
+    assert_eq!(sa["stopped_by_max_steps"], true);
+    // The joints broke: the run exercised the coupling, not just an idle solid.
+    assert!(sa["broken_joints"].as_u64().unwrap() > 5, "{}", sa["broken_joints"]);
+    for f in ["solid.pvd", "network.json", "network_00000.png"] {
+        assert!(a.join(f).exists(), "{f} missing");
+    }
+}
+
+#[test]
+fn both_participants_replay_bit_identically_and_a_perturbed_one_is_caught() {
+    let dir = tmp("replay");
+    run(&dir, &["--max-steps", "1500"]);
+    let log = dir.join("coupling.mcap");
+    for who in ["solid", "fluid"] {
+        let (ok, r) = replay(&log, who, &[]);
+        assert!(ok, "{who} replay: {r:#}");
+        assert_eq!(r["windows"], 300, "{r:#}");
+        assert!(r["first_mismatch"].is_null());
+    }
+    // A perturbed fluid: the same scene plus a pressure condition at a far node of the strip
+    // that starts at t*. Until then it changes nothing, so the replay must agree exactly up to
+    // the window in which t* falls and report that window first.
+    let info = json(ok(&fdem(&["log", "info", log.to_str().unwrap()])));
+    assert!(info.to_string().contains("/fluid/pressure"), "{info:#}");
+    let text = std::fs::read_to_string(scene()).unwrap();
+    let t_star = 2.0e-4;
+    let perturbed = dir.join("perturbed.toml");
+    let text = text.replacen(
+        "[time]",
+        &format!("[[injection]]\npoint = [0.3, 0.0]\npressure = 1.0e6\nstart = {t_star:e}\n\n[time]"),
+        1,
+    );
+    std::fs::write(&perturbed, text).unwrap();
+    let (ok, r) = replay(&log, "fluid", &["--scene", perturbed.to_str().unwrap()]);
+    assert!(!ok, "the perturbed fluid replayed as identical: {r:#}");
+    let w = r["first_mismatch"]["window"].as_u64().expect("a mismatch window");
+    assert_eq!(r["first_mismatch"]["variable"], "/fluid/pressure");
+    // The window in which t* falls, from the log's own times.
+    let windows = fdem_coupler::log::LogReader::open(&log).unwrap().windows();
+    let expected = windows
+        .iter()
+        .find(|x| x.t1 >= t_star)
+        .map(|x| x.index)
+        .unwrap();
+    assert_eq!(w, expected, "{r:#}");
+}
+
+#[test]
+fn a_killed_run_leaves_a_log_that_recovers_and_replays() {
+    let dir = tmp("kill");
+    let s = scene();
+    let mut child = Command::new(FDEM)
+        .args(["run", s.to_str().unwrap(), "--out", dir.to_str().unwrap(), "--quiet"])
+        .spawn()
+        .unwrap();
+    let log = dir.join("coupling.mcap");
+    // Kill once a good part of the log is on disk (the run takes several seconds).
+    let t0 = std::time::Instant::now();
+    while std::fs::metadata(&log).map(|m| m.len()).unwrap_or(0) < 400_000 {
+        assert!(t0.elapsed().as_secs() < 120, "the run wrote no log");
+        assert!(child.try_wait().unwrap().is_none(), "the run ended before the kill");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let doctor = fdem(&["log", "doctor", log.to_str().unwrap()]);
+    assert!(!doctor.status.success(), "doctor passed a truncated log");
+    let fixed = dir.join("fixed.mcap");
+    let rec = json(ok(&fdem(&[
+        "log",
+        "recover",
+        log.to_str().unwrap(),
+        "--out",
+        fixed.to_str().unwrap(),
+    ])));
+    ok(&fdem(&["log", "doctor", fixed.to_str().unwrap()]));
+    let kept = fdem_coupler::log::LogReader::open(&fixed).unwrap().windows();
+    assert!(kept.len() > 50, "{rec:#}");
+    assert!(kept.iter().all(|w| w.complete));
+    for who in ["solid", "fluid"] {
+        let (ok, r) = replay(&fixed, who, &["--scene", s.to_str().unwrap()]);
+        assert!(ok, "{who} replay of the recovered log: {r:#}");
+        assert_eq!(r["windows"].as_u64().unwrap() + 1, kept.len() as u64, "{r:#}");
+    }
+}
+
+#[test]
+fn external_fluid_process_reproduces_the_in_process_run() {
+    let fluid_bin = Path::new(FDEM).with_file_name("fdem-fluid");
+    assert!(
+        fluid_bin.exists(),
+        "{} not built (cargo test --workspace builds it)",
+        fluid_bin.display()
+    );
+    let (a, b) = (tmp("ext-a"), tmp("ext-b"));
+    run(&a, &["--max-steps", "600"]);
+    let cmd = format!("{} --serve", fluid_bin.display());
+    run(&b, &["--max-steps", "600", "--fluid-exec", &cmd]);
+    let la = std::fs::read(a.join("coupling.mcap")).unwrap();
+    let lb = std::fs::read(b.join("coupling.mcap")).unwrap();
+    // The logs differ only in the settings metadata (which names the fluid); every window's
+    // arrays must be identical.
+    let wa = fdem_coupler::log::LogReader::open(&a.join("coupling.mcap"))
+        .unwrap()
+        .windows();
+    let wb = fdem_coupler::log::LogReader::open(&b.join("coupling.mcap"))
+        .unwrap()
+        .windows();
+    assert_eq!(wa.len(), wb.len());
+    assert!(wa.len() > 100);
+    for (x, y) in wa.iter().zip(&wb) {
+        assert_eq!(x.t1.to_bits(), y.t1.to_bits(), "window {}", x.index);
+        for (topic, v) in &x.fields {
+            let u = &y.fields[topic];
+            let same = v.iter().zip(u).all(|(p, q)| p.to_bits() == q.to_bits());
+            assert!(same && v.len() == u.len(), "window {} {topic:?}", x.index);
+        }
+    }
+    assert!(la.len() > 1000 && lb.len() > 1000);
+}
+
+#[test]
+fn bad_run_arguments_give_one_clear_error() {
+    let out = fdem(&["run", "no/such/scene.toml"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("no/such/scene.toml"), "{err}");
+    let dir = tmp("bad");
+    let s = root().join("scenes/lame.toml");
+    let out = fdem(&[
+        "run",
+        s.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--fluid-exec",
+        "true",
+    ]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("[fluid]"), "{err}");
+    let out = fdem(&["replay", "no/such.mcap", "--participant", "fluid"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no/such.mcap"));
+}
