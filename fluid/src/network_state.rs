@@ -23,11 +23,12 @@ pub struct NetworkState {
     pub active: Vec<bool>,
     /// Edge is active and connected to a boundary condition.
     pub wet: Vec<bool>,
-    /// Permeability factor k = δ³/(12 μ l) (paper eqs. 11, 19), m²/(Pa·s).
+    /// Permeability factor k = δ³/(12 μ l) (paper eqs. 11, 19), m²/(Pa·s); 0 on inactive edges.
     pub k: Vec<f64>,
     /// Gravity head ρ g (y_b − y_a) of each edge, Pa (paper eq. 10).
     pub head: Vec<f64>,
-    /// Fluid volume of each wet edge (mean floored aperture × length), m² per unit thickness.
+    /// Fluid volume of each active edge (mean floored aperture × length), m² per unit
+    /// thickness; 0 on inactive edges.
     pub edge_volume: Vec<f64>,
     /// Current length of each edge, m.
     pub length: Vec<f64>,
@@ -71,18 +72,25 @@ impl NetworkState {
             }));
         self.length.clear();
         self.length.extend_from_slice(input.edge_length);
+        // The heads depend on the fixed node heights only: computed once.
+        if self.head.len() != n {
+            self.head.clear();
+            self.head.extend(topo.edge_cells.iter().map(|&[ca, cb]| {
+                params.gravity_head(topo.cell_y[ca as usize], topo.cell_y[cb as usize])
+            }));
+        }
+        // Permeability and volume are read on wet (hence active) edges only: the pass over
+        // all edges stays a cheap copy when few are broken (most joints of a large mesh).
         self.k.clear();
-        self.head.clear();
+        self.k.resize(n, 0.0);
         self.edge_volume.clear();
-        for e in 0..n {
+        self.edge_volume.resize(n, 0.0);
+        let d0 = params.initial_aperture;
+        for e in (0..n).filter(|&e| self.active[e]) {
             let (a, b) = (input.aperture_start[e], input.aperture_end[e]);
             let l = input.edge_length[e];
-            self.k.push(params.conductance(a, b, l));
-            let [ca, cb] = topo.edge_cells[e];
-            self.head
-                .push(params.gravity_head(topo.cell_y[ca as usize], topo.cell_y[cb as usize]));
-            let d0 = params.initial_aperture;
-            self.edge_volume.push(0.5 * (a.max(d0) + b.max(d0)) * l);
+            self.k[e] = params.conductance(a, b, l);
+            self.edge_volume[e] = 0.5 * (a.max(d0) + b.max(d0)) * l;
         }
         self.flood(topo, bc_cells);
         self.volume.clear();

@@ -15,15 +15,23 @@ impl SolidSolver {
         out.broken.resize(ne, false);
         for k in 0..nj {
             let j = self.joint_order[k] as usize;
+            let broken = self.joints.broken[k];
+            out.broken[j] = broken;
+            if !broken {
+                // No flow through an intact joint: its geometry is not needed (most joints of
+                // a large mesh are intact, and this runs every sync window).
+                out.start[j] = 0.0;
+                out.end[j] = 0.0;
+                out.length[j] = self.joints.h0[k];
+                continue;
+            }
             let p = self.joints.nodes[k].map(|q| self.x[q as usize]);
             let (_, _, h) = frame(&p);
-            let broken = self.joints.broken[k];
             let (o, _) = end_separation(&p);
             let off = self.joints.offset[k][0];
-            out.start[j] = if broken { (o[0] + off).max(0.0) } else { 0.0 };
-            out.end[j] = if broken { (o[1] + off).max(0.0) } else { 0.0 };
+            out.start[j] = (o[0] + off).max(0.0);
+            out.end[j] = (o[1] + off).max(0.0);
             out.length[j] = h;
-            out.broken[j] = broken;
         }
         for (w, (&a, &l)) in self.well_aperture.iter().zip(&self.well_length).enumerate() {
             out.start[nj + w] = a;
