@@ -124,8 +124,7 @@ impl Participant for SolidParticipant {
             a.length
                 .iter()
                 .zip(&a.broken)
-                .zip(&self.network.edge_length)
-                .map(|((&l, &b), &rest)| if b { l } else { rest }),
+                .map(|(&l, &b)| if b { l } else { 0.0 }),
         );
         Ok(())
     }

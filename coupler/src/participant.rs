@@ -43,8 +43,8 @@ pub struct Exchange {
     /// Aperture at each edge's first / second node, m (0 on intact joints).
     pub aperture_start: Vec<f64>,
     pub aperture_end: Vec<f64>,
-    /// Current length of broken edges and wells, m; the rest length on intact joints (the fluid
-    /// reads lengths only where fluid can flow, and the log holds exactly what was delivered).
+    /// Current length of broken edges and wells, m; 0 on intact joints (the fluid reads lengths
+    /// only where fluid can flow, and zeros keep the log sparse).
     pub edge_length: Vec<f64>,
     /// Edge open to flow (broken joints, preset fractures once broken, wells).
     pub broken: Vec<bool>,

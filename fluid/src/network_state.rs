@@ -2,9 +2,11 @@
 //! needs: per-edge permeability factors and volumes, per-cell volumes, and the wet network.
 //!
 //! Input arrays (`aperture_start`, `aperture_end`, `edge_length`, `broken`, one entry per
-//! hydraulic edge) are checked: a wrong length, a NaN or infinite aperture, or a non-positive
-//! or non-finite length is an error that names the array and the edge. Apertures of 0 or below
-//! (closed or overlapping faces) are legal and raised to the floor δ₀ (`fluid.initial_aperture`).
+//! hydraulic edge) are checked: a wrong length, a NaN or infinite aperture, or a non-finite
+//! length, or one ≤ 0 on an active edge, is an error that names the array and the edge.
+//! Apertures of 0 or below (closed or overlapping faces) are legal and raised to the floor δ₀
+//! (`fluid.initial_aperture`). Lengths of inactive edges are never read (0 is fine there; the
+//! coupler sends 0, which keeps the coupling log sparse).
 //!
 //! **Active** edges are well edges and joint edges that are preset fractures or flagged broken.
 //! **Wet** edges are the active edges connected to a cell with a boundary condition through
@@ -61,15 +63,17 @@ impl NetworkState {
         params: &Params,
         bc_cells: &[u32],
         hole_area: &[f64],
+        rest_length: &[f64],
     ) -> Result<()> {
         let n = kinds.len();
-        check_arrays(input, n)?;
+        check_sizes(input, n)?;
         self.active.clear();
         self.active
             .extend(kinds.iter().zip(input.broken).map(|(k, &b)| match k {
                 EdgeKind::Well { .. } => true,
                 EdgeKind::Joint { preset, .. } => *preset || b,
             }));
+        check_values(input, &self.active)?;
         self.length.clear();
         self.length.extend_from_slice(input.edge_length);
         // The heads depend on the fixed node heights only: computed once.
@@ -110,7 +114,7 @@ impl NetworkState {
                 let v: f64 = topo
                     .edges_of(c)
                     .iter()
-                    .map(|&e| 0.5 * params.initial_aperture * input.edge_length[e as usize])
+                    .map(|&e| 0.5 * params.initial_aperture * rest_length[e as usize])
                     .sum();
                 self.volume[c] = v;
             }
@@ -154,7 +158,7 @@ impl NetworkState {
     }
 }
 
-fn check_arrays(input: &ApertureInput, n: usize) -> Result<()> {
+fn check_sizes(input: &ApertureInput, n: usize) -> Result<()> {
     let sizes = [
         ("aperture_start", input.aperture_start.len()),
         ("aperture_end", input.aperture_end.len()),
@@ -168,6 +172,10 @@ fn check_arrays(input: &ApertureInput, n: usize) -> Result<()> {
             )));
         }
     }
+    Ok(())
+}
+
+fn check_values(input: &ApertureInput, active: &[bool]) -> Result<()> {
     for (name, arr) in [
         ("aperture_start", input.aperture_start),
         ("aperture_end", input.aperture_end),
@@ -179,13 +187,13 @@ fn check_arrays(input: &ApertureInput, n: usize) -> Result<()> {
             )));
         }
     }
-    if let Some(e) = input
-        .edge_length
-        .iter()
-        .position(|v| !(v.is_finite() && *v > 0.0))
-    {
+    let bad = |(e, &v): (usize, &f64)| {
+        let ok = if active[e] { v > 0.0 } else { v >= 0.0 };
+        !(v.is_finite() && ok)
+    };
+    if let Some((e, _)) = input.edge_length.iter().enumerate().find(|&x| bad(x)) {
         return Err(Error::Other(format!(
-            "edge_length[{e}] = {}: an edge length must be a positive number of metres",
+            "edge_length[{e}] = {}: an edge length must be a finite number of metres, > 0 on broken edges and wells (≥ 0 on intact joints, where it is not read)",
             input.edge_length[e]
         )));
     }

@@ -149,7 +149,8 @@ impl FluidSolver {
 
     /// Hands over the solid's geometry for the next window (coupling interface, DESIGN §7):
     /// per hydraulic edge the apertures at its two ends (m; ≤ 0 is raised to δ₀), its current
-    /// length (m, > 0) and whether it is broken. An error names the array and the edge at fault;
+    /// length (m; > 0 on broken edges and wells, not read on intact joints) and whether it is
+    /// broken. An error names the array and the edge at fault;
     /// the solver state is unchanged then.
     pub fn set_apertures(
         &mut self,
@@ -172,6 +173,7 @@ impl FluidSolver {
             &self.params,
             &self.bc_cells,
             &self.hole_area,
+            &self.network.edge_length,
         );
         self.geom = geom;
         r?;
