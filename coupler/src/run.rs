@@ -73,8 +73,10 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary> {
         }
     });
     std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, e))?;
-    let network_json = serde_json::to_string_pretty(&model.network.to_json())
-        .map_err(|e| Error::Other(e.to_string()))?;
+    // Compact: on a large mesh the topology is tens of MB, and MCAP attachments are stored
+    // uncompressed.
+    let network_json =
+        serde_json::to_string(&model.network.to_json()).map_err(|e| Error::Other(e.to_string()))?;
     let network_path = out.join("network.json");
     std::fs::write(&network_path, &network_json).map_err(|e| Error::io(&network_path, e))?;
 
