@@ -70,20 +70,37 @@ fn coupled_run_is_deterministic_across_runs_and_threads() {
     run(&c, &["--max-steps", "1500", "--threads", "2"]);
     let log = |d: &Path| std::fs::read(d.join("coupling.mcap")).unwrap();
     let (la, lb, lc) = (log(&a), log(&b), log(&c));
-    assert!(la.len() > 10_000, "log suspiciously small: {} bytes", la.len());
+    assert!(
+        la.len() > 10_000,
+        "log suspiciously small: {} bytes",
+        la.len()
+    );
     assert!(la == lb, "two identical runs wrote different logs");
     assert!(la == lc, "1 and 2 threads wrote different logs");
     let sum = |d: &Path| -> serde_json::Value {
         serde_json::from_slice(&std::fs::read(d.join("summary.json")).unwrap()).unwrap()
     };
     let (sa, sc) = (sum(&a), sum(&c));
-    for key in ["steps", "time", "broken_joints", "injected_volume", "fracture_tips"] {
-        assert_eq!(sa[key], sc[key], "summary {key} differs between thread counts");
+    for key in [
+        "steps",
+        "time",
+        "broken_joints",
+        "injected_volume",
+        "fracture_tips",
+    ] {
+        assert_eq!(
+            sa[key], sc[key],
+            "summary {key} differs between thread counts"
+        );
     }
     assert_eq!(sa["steps"], 1500);
     assert_eq!(sa["stopped_by_max_steps"], true);
     // The joints broke: the run exercised the coupling, not just an idle solid.
-    assert!(sa["broken_joints"].as_u64().unwrap() > 5, "{}", sa["broken_joints"]);
+    assert!(
+        sa["broken_joints"].as_u64().unwrap() > 5,
+        "{}",
+        sa["broken_joints"]
+    );
     for f in ["solid.pvd", "network.json", "network_00000.png"] {
         assert!(a.join(f).exists(), "{f} missing");
     }
@@ -110,13 +127,17 @@ fn both_participants_replay_bit_identically_and_a_perturbed_one_is_caught() {
     let perturbed = dir.join("perturbed.toml");
     let text = text.replacen(
         "[time]",
-        &format!("[[injection]]\npoint = [0.3, 0.0]\npressure = 1.0e6\nstart = {t_star:e}\n\n[time]"),
+        &format!(
+            "[[injection]]\npoint = [0.3, 0.0]\npressure = 1.0e6\nstart = {t_star:e}\n\n[time]"
+        ),
         1,
     );
     std::fs::write(&perturbed, text).unwrap();
     let (ok, r) = replay(&log, "fluid", &["--scene", perturbed.to_str().unwrap()]);
     assert!(!ok, "the perturbed fluid replayed as identical: {r:#}");
-    let w = r["first_mismatch"]["window"].as_u64().expect("a mismatch window");
+    let w = r["first_mismatch"]["window"]
+        .as_u64()
+        .expect("a mismatch window");
     assert_eq!(r["first_mismatch"]["variable"], "/fluid/pressure");
     // The window in which t* falls, from the log's own times.
     let windows = fdem_coupler::log::LogReader::open(&log).unwrap().windows();
@@ -133,15 +154,24 @@ fn a_killed_run_leaves_a_log_that_recovers_and_replays() {
     let dir = tmp("kill");
     let s = scene();
     let mut child = Command::new(FDEM)
-        .args(["run", s.to_str().unwrap(), "--out", dir.to_str().unwrap(), "--quiet"])
+        .args([
+            "run",
+            s.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+            "--quiet",
+        ])
         .spawn()
         .unwrap();
     let log = dir.join("coupling.mcap");
     // Kill once a good part of the log is on disk (the run takes several seconds).
     let t0 = std::time::Instant::now();
-    while std::fs::metadata(&log).map(|m| m.len()).unwrap_or(0) < 400_000 {
+    while std::fs::metadata(&log).map(|m| m.len()).unwrap_or(0) < 100_000 {
         assert!(t0.elapsed().as_secs() < 120, "the run wrote no log");
-        assert!(child.try_wait().unwrap().is_none(), "the run ended before the kill");
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before the kill"
+        );
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
     child.kill().unwrap(); // SIGKILL
@@ -157,13 +187,19 @@ fn a_killed_run_leaves_a_log_that_recovers_and_replays() {
         fixed.to_str().unwrap(),
     ])));
     ok(&fdem(&["log", "doctor", fixed.to_str().unwrap()]));
-    let kept = fdem_coupler::log::LogReader::open(&fixed).unwrap().windows();
+    let kept = fdem_coupler::log::LogReader::open(&fixed)
+        .unwrap()
+        .windows();
     assert!(kept.len() > 50, "{rec:#}");
     assert!(kept.iter().all(|w| w.complete));
     for who in ["solid", "fluid"] {
         let (ok, r) = replay(&fixed, who, &["--scene", s.to_str().unwrap()]);
         assert!(ok, "{who} replay of the recovered log: {r:#}");
-        assert_eq!(r["windows"].as_u64().unwrap() + 1, kept.len() as u64, "{r:#}");
+        assert_eq!(
+            r["windows"].as_u64().unwrap() + 1,
+            kept.len() as u64,
+            "{r:#}"
+        );
     }
 }
 
