@@ -19,6 +19,7 @@ pub mod output;
 pub mod physics;
 pub mod rigid;
 pub mod run;
+pub mod serve;
 pub mod solver;
 pub mod sparse;
 pub mod topology;

@@ -4,6 +4,7 @@
 
 pub mod discretisation;
 pub mod error;
+pub mod exchange;
 pub mod geometry;
 pub mod load;
 pub mod mesh;

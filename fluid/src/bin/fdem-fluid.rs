@@ -1,8 +1,13 @@
 //! `fdem-fluid`: runs a fluid-only scene (rigid fractures, no solid solver) and writes pressure
 //! profiles (CSV, JSON) and the network as VTU. Logs and progress go to stderr.
+//!
+//! `fdem-fluid --serve` instead speaks the external-process protocol on stdin/stdout
+//! (`docs/external.md`): the coupler sends the scene in `init` and drives the solver window by
+//! window.
 
 use clap::Parser;
 use fdem_fluid::run::{run_rigid, RunOptions};
+use fdem_fluid::serve::ServeOptions;
 use fdem_fluid::FluidSolver;
 use fdem_scene::scene::FluidScheme;
 use fdem_scene::Model;
@@ -17,7 +22,12 @@ use std::process::ExitCode;
 )]
 struct Args {
     /// Scene file (TOML).
-    scene: PathBuf,
+    #[arg(required_unless_present = "serve")]
+    scene: Option<PathBuf>,
+    /// Serve the external-process protocol on stdin/stdout (docs/external.md) instead of a
+    /// fluid-only run: the scene comes in the `init` message. --scheme and --dt apply.
+    #[arg(long, conflicts_with_all = ["scene", "out", "windows", "quiet"])]
+    serve: bool,
     /// Output folder; default out/<scene name>-fluid.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -37,7 +47,8 @@ struct Args {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    match run(&args) {
+    let result = if args.serve { serve(&args) } else { run(&args) };
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");
@@ -46,22 +57,43 @@ fn main() -> ExitCode {
     }
 }
 
-fn run(args: &Args) -> fdem_scene::Result<()> {
-    let model = Model::load(&args.scene)?;
-    let mut solver = FluidSolver::new(&model)?;
-    if let Some(s) = &args.scheme {
-        solver.options_mut().scheme = if s == "implicit" {
-            FluidScheme::Implicit
-        } else {
-            FluidScheme::Explicit
-        };
-    }
+/// The --scheme and --dt overrides.
+fn overrides(args: &Args) -> fdem_scene::Result<ServeOptions> {
     if let Some(dt) = args.dt {
         if !(dt.is_finite() && dt >= 0.0) {
             return Err(fdem_scene::Error::Other(format!(
                 "--dt {dt}: must be ≥ 0 s"
             )));
         }
+    }
+    Ok(ServeOptions {
+        scheme: args.scheme.as_deref().map(|s| {
+            if s == "implicit" {
+                FluidScheme::Implicit
+            } else {
+                FluidScheme::Explicit
+            }
+        }),
+        dt: args.dt,
+    })
+}
+
+fn serve(args: &Args) -> fdem_scene::Result<()> {
+    let opts = overrides(args)?;
+    let mut input = std::io::stdin().lock();
+    let mut output = std::io::BufWriter::new(std::io::stdout().lock());
+    fdem_fluid::serve::serve(&mut input, &mut output, &opts)
+}
+
+fn run(args: &Args) -> fdem_scene::Result<()> {
+    let scene = args.scene.clone().unwrap_or_default();
+    let model = Model::load(&scene)?;
+    let mut solver = FluidSolver::new(&model)?;
+    let o = overrides(args)?;
+    if let Some(s) = o.scheme {
+        solver.options_mut().scheme = s;
+    }
+    if let Some(dt) = o.dt {
         solver.options_mut().dt = dt;
     }
     let out = args
@@ -70,7 +102,7 @@ fn run(args: &Args) -> fdem_scene::Result<()> {
         .unwrap_or_else(|| PathBuf::from("out").join(format!("{}-fluid", model.scene.name())));
     eprintln!(
         "{}: {} hydraulic nodes, {} edges, scheme {:?}",
-        args.scene.display(),
+        scene.display(),
         model.network.n_nodes(),
         model.network.n_edges(),
         solver.options().scheme
