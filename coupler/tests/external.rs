@@ -8,7 +8,7 @@
 //!   the executable it builds against the in-process solver: cargo builds only the tested
 //!   package's executables, so this crate cannot rely on a fresh one.) Pressures and
 //!   diagnostics must agree bit for bit in every window.
-//! - A spawned child: a fluid written in sh (zero pressure) goes through the whole session.
+//! - Spawned children: a fluid and a solid written in sh go through whole sessions.
 //! - Failures: a child that exits, prints garbage, answers a wrong length, refuses, hangs, or
 //!   does not exist gives one `Err` naming the command and the problem — no panic, no hang.
 
@@ -600,4 +600,43 @@ exit 1"#
     let mut p = try_spawn(&script, Duration::from_secs(30)).unwrap();
     p.finish().unwrap();
     assert!(t.elapsed() < Duration::from_secs(10));
+}
+
+/// The solid role: a solid written in sh proposes a step (reading the pressure that comes with
+/// the request), takes the pressure by `set` and returns the four edge arrays (zeros, no joint
+/// broken) by `get`.
+#[test]
+fn a_solid_written_in_sh_goes_through_a_session() {
+    let script = r#"read l; echo '{"ok":true,"name":"still.sh"}'
+while read l; do
+  case "$l" in
+    *'"cmd":"step"'*) head -c P_BYTES >/dev/null; echo '{"ok":true,"dt":2.5e-7,"dt_bits":"3e90c6f7a0b5ed8d"}';;
+    *'"cmd":"set"'*) head -c P_BYTES >/dev/null; echo '{"ok":true}';;
+    *'"cmd":"advance"'*) echo '{"ok":true,"diagnostics":{"broken":0,"kinetic_energy":0.0}}';;
+    *'"cmd":"get"'*) echo '{"ok":true,"arrays":[{"name":"aperture_start","len":52},{"name":"aperture_end","len":52},{"name":"edge_length","len":52},{"name":"broken","len":52}]}'; head -c E4_BYTES /dev/zero;;
+    *'"cmd":"end"'*) echo '{"ok":true}'; exit 0;;
+    *) echo '{"ok":false,"error":"what?"}';;
+  esac
+done
+exit 1"#
+        .replace("P_BYTES", &(8 * 53).to_string())
+        .replace("E4_BYTES", &(4 * 8 * 52).to_string());
+    let path = scene("flow1d.toml");
+    let model = Model::load(&path).unwrap();
+    let net = network_file(&model, "solid");
+    let mut p = ExternalParticipant::spawn(&script, Role::Solid, &path, &net, 53, 52).unwrap();
+    assert_eq!(p.role(), Role::Solid);
+    let mut ex = Exchange::sized(52, 53);
+    ex.broken[3] = true;
+    ex.edge_length[3] = 1.0;
+    p.get_outputs(&mut ex).unwrap();
+    assert!(ex.broken.iter().all(|&b| !b) && ex.edge_length.iter().all(|&l| l == 0.0));
+    let dt = p.step(&ex).unwrap().unwrap();
+    assert_eq!(dt.to_bits(), 0x3e90c6f7a0b5ed8d);
+    p.set_inputs(&ex).unwrap();
+    p.advance(&window(1, 0, (0.0, 5.0 * dt), 5, dt)).unwrap();
+    assert_eq!(p.diagnostics().broken, Some(0));
+    assert_eq!(p.diagnostics().kinetic_energy, Some(0.0));
+    p.get_outputs(&mut ex).unwrap();
+    p.finish().unwrap();
 }
