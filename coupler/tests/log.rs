@@ -465,18 +465,33 @@ fn writer_rejects_misuse() {
 fn dropped_writer_leaves_a_valid_log() {
     let d = dir("drop");
     let path = d.join("run.mcap");
+    let len = [1.0; 3];
     {
-        let mut log = LogWriter::create(&path, opts(false), SCENE, NETWORK).unwrap();
-        log.field(Topic::Pressure, 0, 0, 0.0, 1.0, &[1.0, 2.0])
-            .unwrap();
-        log.end_window().unwrap();
-        log.field(Topic::Pressure, 1, 0, 1.0, 2.0, &[3.0, 4.0])
-            .unwrap();
+        let mut o = opts(false);
+        o.metadata.retain(|(k, _)| !k.starts_with("n_"));
+        o.metadata.push(("n_edges".into(), "3".into()));
+        o.metadata.push(("n_nodes".into(), "2".into()));
+        let mut log = LogWriter::create(&path, o, SCENE, NETWORK).unwrap();
+        // Windows 0 and 2 have pressure and edge lengths, window 1 only edge lengths, and
+        // window 3 (it diverges) only the pressure; no window has the apertures or flags.
+        for w in 0..4u64 {
+            let (t0, t1) = (w as f64, w as f64 + 1.0);
+            if w != 3 {
+                log.field(Topic::EdgeLength, w, 0, t0, t1, &len).unwrap();
+            }
+            if w != 1 {
+                log.field(Topic::Pressure, w, 0, t0, t1, &[w as f64, 2.0])
+                    .unwrap();
+            }
+            if w < 3 {
+                log.end_window().unwrap();
+            }
+        }
         log.event(&Event {
-            window: 1,
+            window: 3,
             iteration: 0,
-            t0: 1.0,
-            t1: 2.0,
+            t0: 3.0,
+            t1: 4.0,
             kind: EventKind::Diverged,
             detail: "pressure is NaN".into(),
         })
@@ -485,24 +500,31 @@ fn dropped_writer_leaves_a_valid_log() {
     }
     let r = LogReader::open(&path).unwrap();
     let ws = r.windows();
-    assert_eq!(ws.len(), 2);
-    assert!(ws[1].complete);
-    assert_eq!(ws[1].fields[&Topic::Pressure], vec![3.0, 4.0]);
+    assert_eq!(ws.len(), 4);
+    assert!(ws[3].complete);
+    assert_eq!(ws[3].fields[&Topic::Pressure], vec![3.0, 2.0]);
+    assert_eq!(ws[3].events.last().unwrap().kind, EventKind::Window);
     let rep = doctor(&path).unwrap();
-    // Windows without every array topic are problems, unless they diverged.
+    // A window without an array topic of the run is a problem, unless it diverged; a topic
+    // no window has (not exchanged in this run) only warns.
     assert!(!rep.ok);
+    assert_eq!(rep.problems.len(), 1, "{:?}", rep.problems);
     assert!(
-        rep.problems.iter().any(|p| p.contains("window 0 has no")),
+        rep.problems[0].contains("window 1 has no /fluid/pressure"),
         "{:?}",
         rep.problems
     );
     assert!(
-        !rep.problems.iter().any(|p| p.contains("window 1")),
+        rep.warnings
+            .iter()
+            .any(|p| p.contains("window 3 has no /solid/edge_length")),
         "{:?}",
-        rep.problems
+        rep.warnings
     );
     assert!(
-        rep.warnings.iter().any(|p| p.contains("window 1 has no")),
+        rep.warnings
+            .iter()
+            .any(|p| p.contains("/solid/aperture_start: no window has it")),
         "{:?}",
         rep.warnings
     );
@@ -752,4 +774,52 @@ fn bench_window_size_and_write_time() {
             t.elapsed().as_secs_f64() * 1e3
         );
     }
+}
+
+#[test]
+fn doctor_checks_array_sizes() {
+    let d = dir("sizes");
+    let path = d.join("run.mcap");
+    let mut log = LogWriter::create(&path, opts(false), SCENE, NETWORK).unwrap();
+    for w in 0..2u64 {
+        let (t0, t1) = times(w);
+        let mut data = window_data(w, 0);
+        if w == 1 {
+            data[4].push(1.0); // the pressure grows by one node
+        }
+        for (topic, v) in Topic::ALL.into_iter().zip(&data) {
+            log.field(topic, w, 0, t0, t1, v).unwrap();
+        }
+        log.end_window().unwrap();
+    }
+    log.finish().unwrap();
+    let rep = doctor(&path).unwrap();
+    assert!(!rep.ok);
+    assert_eq!(rep.complete_windows, 2);
+    assert!(
+        rep.problems
+            .iter()
+            .any(|p| p.contains("201 values, earlier windows have 200")),
+        "{:?}",
+        rep.problems
+    );
+    // Sizes against the metadata.
+    let path = d.join("meta.mcap");
+    let mut o = opts(false);
+    o.metadata.retain(|(k, _)| k != "n_edges");
+    o.metadata.push(("n_edges".into(), "301".into()));
+    let mut log = LogWriter::create(&path, o, SCENE, NETWORK).unwrap();
+    let (t0, t1) = times(0);
+    for (topic, v) in Topic::ALL.into_iter().zip(&window_data(0, 0)) {
+        log.field(topic, 0, 0, t0, t1, v).unwrap();
+    }
+    log.finish().unwrap();
+    let rep = doctor(&path).unwrap();
+    let expect = "/solid/aperture_start: 300 values, metadata n_edges = 301";
+    assert!(
+        rep.problems.iter().any(|p| p == expect),
+        "{:?}",
+        rep.problems
+    );
+    assert_eq!(rep.problems.len(), 4, "{:?}", rep.problems); // the four n_edges topics
 }

@@ -43,7 +43,8 @@ const MAX_PROBLEMS: usize = 100;
 /// decompression; the data-section and summary CRCs; the summary agrees with the data; every
 /// message decodes (FieldArray to dense, JSON to its struct) and its log time is its window's
 /// t1; the windows are 0..n, each complete (end-of-window marker, with the message count it
-/// states) and with every array topic, arrays of one size per topic matching `n_edges` /
+/// states) and with every array topic of the run (a topic no window has, like the pressure of
+/// a solid-only run, is only a warning), arrays of one size per topic matching `n_edges` /
 /// `n_nodes`. Errors only when the file cannot be read at all.
 pub fn doctor(path: &Path) -> Result<DoctorReport> {
     let buf = read_file(path)?;
@@ -314,6 +315,19 @@ pub fn doctor(path: &Path) -> Result<DoctorReport> {
             ));
         }
     }
+    // A topic no window has was not exchanged in this run (a solid-only run has no pressure).
+    let exchanged: BTreeSet<Topic> = wins
+        .values()
+        .flat_map(|w| w.topics.iter().copied())
+        .collect();
+    if !wins.is_empty() {
+        for t in Topic::ALL.iter().filter(|t| !exchanged.contains(t)) {
+            warnings.push(format!(
+                "{}: no window has it (not exchanged in this run)",
+                t.name()
+            ));
+        }
+    }
     for (w, win) in &wins {
         match &win.marker {
             None => problems.push(format!("window {w} is incomplete: no end-of-window marker")),
@@ -326,7 +340,7 @@ pub fn doctor(path: &Path) -> Result<DoctorReport> {
                 }
             }
         }
-        let missing: Vec<&str> = Topic::ALL
+        let missing: Vec<&str> = exchanged
             .iter()
             .filter(|t| !win.topics.contains(t))
             .map(|t| t.name())
