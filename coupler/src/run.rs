@@ -213,11 +213,14 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary> {
             }
         }
         if let Err(err) = c.advance(&w) {
-            if let Some(l) = log.as_mut() {
+            // The log stays a valid record of the run up to the failure, which it names.
+            if let Some(mut l) = log.take() {
                 let _ = l.event(&event(&w, EventKind::Diverged, err.to_string()));
                 let _ = l.end_window();
+                let _ = l.finish();
             }
             bar.abandon();
+            let _ = c.finish();
             return Err(err);
         }
         let last = c.steps >= step_budget || end_time.is_some_and(|e| c.time >= e);

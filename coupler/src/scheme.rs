@@ -114,9 +114,16 @@ impl Coupler {
     /// Advances one window with the scheme. On error the state is that of the failure (the
     /// run stops; nothing is written from it).
     pub fn advance(&mut self, w: &Window) -> Result<()> {
+        let coupled = self.fluid.is_some();
         let ctx = |e: Error, who: &str| {
+            let msg = e.to_string();
+            let hint = if coupled && !msg.contains("Cure:") {
+                format!(" (coupled run: if the exchange is what blows up, the cure is a smaller coupling.sync_steps, fluid.scheme = \"implicit\", or implicit coupling when available)")
+            } else {
+                String::new()
+            };
             Error::Other(format!(
-                "window {} (t = {:.6e} … {:.6e} s), {who}: {e}",
+                "window {} (t = {:.6e} … {:.6e} s), {who}: {msg}{hint}",
                 w.index, w.t0, w.t1
             ))
         };

@@ -160,13 +160,21 @@ fn a_killed_run_leaves_a_log_that_recovers_and_replays() {
             "--out",
             dir.to_str().unwrap(),
             "--quiet",
+            // One step per window: many small windows, a run of several seconds.
+            "--sync-steps",
+            "1",
         ])
         .spawn()
         .unwrap();
     let log = dir.join("coupling.mcap");
-    // Kill once a good part of the log is on disk (the run takes several seconds).
+    // Kill once ~100 KB of windows are on disk after the attachments (the run takes seconds).
     let t0 = std::time::Instant::now();
-    while std::fs::metadata(&log).map(|m| m.len()).unwrap_or(0) < 100_000 {
+    let size = || std::fs::metadata(&log).map(|m| m.len()).unwrap_or(0);
+    let mut start = 0;
+    while start == 0 || size() < start + 100_000 {
+        if start == 0 {
+            start = size();
+        }
         assert!(t0.elapsed().as_secs() < 120, "the run wrote no log");
         assert!(
             child.try_wait().unwrap().is_none(),
@@ -260,4 +268,45 @@ fn bad_run_arguments_give_one_clear_error() {
     let out = fdem(&["replay", "no/such.mcap", "--participant", "fluid"]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("no/such.mcap"));
+}
+
+#[test]
+fn an_unstable_coupling_stops_with_a_diagnosis_and_a_valid_log() {
+    // A fast injection rate into the thin notch of coupled_small with 5-step windows: the
+    // explicit staggering chatters and the pressure runs away.
+    let dir = tmp("diverge");
+    let text = std::fs::read_to_string(scene())
+        .unwrap()
+        .replace("pressure = 3.0e6", "rate = 1.0e-3")
+        .replace("viscosity = 1.0e-5", "viscosity = 1.0e-3");
+    let s = dir.join("unstable.toml");
+    std::fs::write(&s, text).unwrap();
+    let out = fdem(&[
+        "run",
+        s.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(!out.status.success(), "the unstable run succeeded");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("diverged"), "{err}");
+    assert!(
+        err.contains("sync_steps") && err.contains("implicit"),
+        "{err}"
+    );
+    assert!(
+        !dir.join("summary.json").exists(),
+        "a failed run wrote a summary"
+    );
+    let log = dir.join("coupling.mcap");
+    ok(&fdem(&["log", "doctor", log.to_str().unwrap()]));
+    let windows = fdem_coupler::log::LogReader::open(&log).unwrap().windows();
+    let last = windows.last().unwrap();
+    assert!(
+        last.events
+            .iter()
+            .any(|e| e.kind == fdem_coupler::log::EventKind::Diverged),
+        "no diverged event in the last window"
+    );
 }
