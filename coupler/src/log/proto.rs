@@ -47,20 +47,27 @@ pub struct FieldArray {
 /// out only when it is `+0.0` exactly, so `-0.0` and NaN payloads survive bit for bit).
 pub fn encode_field(window: u64, iteration: u32, t0: f64, t1: f64, values: &[f64]) -> FieldArray {
     let n = values.len();
-    let nnz = values.iter().filter(|v| v.to_bits() != 0).count();
-    let sparse = 2 * nnz < n && n <= u32::MAX as usize + 1;
-    let (indices, vals) = if sparse {
-        let mut idx = Vec::with_capacity(nnz);
-        let mut vals = Vec::with_capacity(nnz);
+    // One pass: gather the non-zero entries while they are fewer than half, else go dense.
+    let sparse_ok = n <= u32::MAX as usize + 1;
+    let mut idx = Vec::new();
+    let mut vals = Vec::new();
+    let mut dense = !sparse_ok;
+    if sparse_ok {
         for (i, v) in values.iter().enumerate() {
             if v.to_bits() != 0 {
+                if 2 * (idx.len() + 1) >= n {
+                    dense = true;
+                    break;
+                }
                 idx.push(i as u32);
                 vals.push(*v);
             }
         }
-        (idx, vals)
-    } else {
+    }
+    let (indices, vals) = if dense {
         (Vec::new(), values.to_vec())
+    } else {
+        (idx, vals)
     };
     FieldArray {
         window,
