@@ -34,13 +34,17 @@ fn block_on_a_tilted_plane_sticks_below_phi_and_slides_above() {
         "{}",
         serde_json::to_string(&r).unwrap()
     );
-    // θ = φ + 3°: slides; the target is μ within 2%. Measured 4.1% low (vibration at the
-    // interface, docs/contact.md): asserted within 5% so a regression shows, and the case itself
-    // reports the 2% tolerance as not met.
+    // θ = φ + 3°: slides; μ from the block's momentum balance within 2% of tan φ (the issue's
+    // target), and at the end every touching pair slides.
     assert!(
-        error(&r, 1, "mu_rel") <= 0.05,
+        r.passed && error(&r, 1, "mu_rel") <= 0.02,
         "{}",
         serde_json::to_string(&r).unwrap()
+    );
+    let params = &r.rows[1].params;
+    assert_eq!(
+        params["sliding_pairs_at_end"], params["touching_pairs_at_end"],
+        "{params:?}"
     );
 }
 

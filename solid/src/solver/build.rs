@@ -191,7 +191,10 @@ impl SolidSolver {
             // λ_max(K_elements + K_contact) ≤ λ_elements + λ_contact.
             let omega2 = critical.omega_max.powi(2) + c.omega2(disc, &mass);
             critical.omega_max = omega2.sqrt();
-            critical.dt = critical.dt.min(2.0 / critical.omega_max);
+            // With the element viscosity's factor, as in `critical_step` (stable for
+            // ω Δt ≤ 2 (√(1 + ζ²) − ζ)).
+            let viscous = (1.0 + zeta * zeta).sqrt() - zeta;
+            critical.dt = critical.dt.min(2.0 / critical.omega_max * viscous);
         }
         let viscosity = if zeta > 0.0 {
             zeta * 2.0 * material.p_modulus() / critical.omega_max

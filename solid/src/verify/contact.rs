@@ -119,11 +119,13 @@ fn rest(model: &Model, opts: &CaseOptions) -> Result<(f64, f64, f64)> {
     Ok((overlap(&s.positions()), predicted, max_overlap / predicted))
 }
 
-/// `contact-slide`: at θ = φ − 3° the block sticks, at θ = φ + 3° it slides and the friction
-/// coefficient measured from its acceleration equals tan φ within 2%.
+/// `contact-slide`: at θ = φ − 3° the block sticks (undamped); at θ = φ + 3° it slides under
+/// the scene's mass damping ξ, and the friction coefficient from its momentum balance,
+/// μ = tan θ − (a + ξ v̄)/(g cos θ), equals tan φ within 2%.
 pub fn run_slide(opts: &CaseOptions) -> Result<Report> {
     let base = load(opts, "contact_slide")?;
     let phi = base.scene.scene.contact.friction_angle;
+    let tan_phi = phi.to_radians().tan();
     let g = 9.81;
     let mut rows = vec![];
     for dtheta in [-3.0, 3.0] {
@@ -133,23 +135,30 @@ pub fn run_slide(opts: &CaseOptions) -> Result<Report> {
             solid.gravity = [g * theta.sin(), -g * theta.cos()];
         }
         let model = Model::build(scene)?;
-        let (res, wall) = timed(|| slide(&model, opts));
-        let (accel, final_speed) = res?;
-        let expected = g * (theta.sin() - theta.cos() * phi.to_radians().tan());
+        let sticks = dtheta < 0.0;
+        let (res, wall) = timed(|| slide(&model, opts, sticks));
+        let m = res?;
         let mut row = Row::new()
             .param("theta_deg", phi + dtheta)
-            .param("phi_deg", phi);
-        if dtheta < 0.0 {
+            .param("phi_deg", phi)
+            .param("mass_damping_per_s", m.damping)
+            .param("sliding_pairs_at_end", m.sliding)
+            .param("touching_pairs_at_end", m.touching);
+        if sticks {
             row = row
                 .param("expected", "stick")
-                .error("final_speed_m_per_s", final_speed)
+                .error("final_speed_m_per_s", m.final_speed)
                 .tolerance("final_speed_m_per_s", 1e-3);
         } else {
-            let mu = theta.tan() - accel / (g * theta.cos());
-            let tan_phi = phi.to_radians().tan();
+            // Momentum balance of the block along the plane: M a = W sin θ − F − ξ M v̄ (the mass
+            // damping acts on every node, −ξ m_i v_i, so on the block it is exactly −ξ M v̄).
+            let mu = theta.tan() - (m.accel + m.damping * m.mean_velocity) / (g * theta.cos());
+            let drive = g * (theta.sin() - theta.cos() * tan_phi);
             row = row
-                .param("expected_accel", expected)
-                .param("measured_accel", accel)
+                .param("expected", "slide")
+                .param("measured_accel", m.accel)
+                .param("measured_mean_velocity", m.mean_velocity)
+                .param("expected_terminal_velocity", drive / m.damping)
                 .param("measured_mu", mu)
                 .error("mu_rel", (mu - tan_phi).abs() / tan_phi)
                 .tolerance("mu_rel", 0.02);
@@ -159,19 +168,36 @@ pub fn run_slide(opts: &CaseOptions) -> Result<Report> {
     Ok(Report::new("contact-slide", rows, true))
 }
 
-/// Runs the slide; returns (acceleration along the plane fitted over the second half, m/s²;
-/// final speed of the block, m/s).
-fn slide(model: &Model, opts: &CaseOptions) -> Result<(f64, f64)> {
+/// What one slide run measured.
+struct SlideRun {
+    /// Acceleration of the block along the plane, least-squares over the second half, m/s².
+    accel: f64,
+    /// Mean velocity of the block along the plane over the second half, m/s.
+    mean_velocity: f64,
+    /// Speed of the block at the end, m/s.
+    final_speed: f64,
+    /// Mass damping during the measurement, 1/s.
+    damping: f64,
+    /// Contact pairs touching / sliding at the end.
+    touching: usize,
+    sliding: usize,
+}
+
+/// Runs one inclination. `sticks`: the block is placed gently (10 ms under strong mass damping
+/// settles the bounce on the contact springs; gravity applied at once would make the normal
+/// force oscillate and the block creep during the low phases), then the damping is removed
+/// and it must stay put. Otherwise the whole run keeps the scene's mass damping (it suppresses
+/// the friction-induced vibration of the sliding elastic block, docs/contact.md) and the
+/// motion is measured over the second half.
+fn slide(model: &Model, opts: &CaseOptions, sticks: bool) -> Result<SlideRun> {
     let block = nodes_where(model, |c| c[1] > 0.05);
     let mut s = solver(model, opts)?;
     let mass = s.masses();
-    // Place the block gently: 10 ms with strong mass damping settles the bounce on the contact
-    // springs (gravity applied at once would make the normal force oscillate and the block
-    // creep during the low phases); then the damping is removed and the motion measured.
-    let saved = s.damping;
-    s.damping = 2000.0;
-    s.advance((0.01 / s.dt()).ceil() as u64)?;
-    s.damping = saved;
+    if sticks {
+        s.damping = 2000.0;
+        s.advance((0.01 / s.dt()).ceil() as u64)?;
+        s.damping = 0.0;
+    }
     let steps = (model.scene.scene.time.end / s.dt()).ceil() as u64;
     let chunk = (steps / 200).max(1);
     let mut samples = vec![];
@@ -182,7 +208,7 @@ fn slide(model: &Model, opts: &CaseOptions) -> Result<(f64, f64)> {
         done += k;
         samples.push((s.time(), mean(&block, &mass, &s.velocities())[0]));
     }
-    // Least-squares slope of v_x(t) over the second half (after the start-up transient).
+    // Least-squares line v_x(t) over the second half (after the start-up transient).
     let half = &samples[samples.len() / 2..];
     let n = half.len() as f64;
     let (st, sv) = half.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1));
@@ -191,7 +217,15 @@ fn slide(model: &Model, opts: &CaseOptions) -> Result<(f64, f64)> {
         (a.0 + (p.0 - mt) * (p.1 - mv), a.1 + (p.0 - mt).powi(2))
     });
     let v_end = mean(&block, &mass, &s.velocities());
-    Ok((num / den, v_end[0].hypot(v_end[1])))
+    let stats = s.contact.as_ref().map(|c| c.last).unwrap_or_default();
+    Ok(SlideRun {
+        accel: num / den,
+        mean_velocity: mv,
+        final_speed: v_end[0].hypot(v_end[1]),
+        damping: s.damping,
+        touching: stats.touching,
+        sliding: stats.sliding,
+    })
 }
 
 /// `contact-impact`: momentum stays zero to round-off; energy after separation within 2%.
