@@ -20,7 +20,7 @@ pub mod potential;
 pub use bench::bench_cases;
 pub use forces::{contact_forces, ContactStats};
 pub use friction::{FrictionState, PairSlip};
-pub use nbs::Detector;
+pub use nbs::{Detector, DetectorState};
 pub use potential::{pair_force, PairForce};
 
 /// Contact law parameters.

@@ -28,12 +28,39 @@ pub struct Detector {
     cell_items: Vec<u32>,
 }
 
+/// The evolving part of a [`Detector`]: what a checkpoint must keep so that the detections
+/// after a restore happen at the same steps and find the same pairs (the cell lists are
+/// scratch, rebuilt by every detection).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct DetectorState {
+    pub pairs: Vec<[u32; 2]>,
+    pub detections: u64,
+    /// Node positions at the last detection, m.
+    pub x_ref: Vec<[f64; 2]>,
+}
+
 impl Detector {
     pub fn new(buffer: f64) -> Self {
         Detector {
             buffer,
             ..Default::default()
         }
+    }
+
+    /// A copy of the evolving state.
+    pub fn state(&self) -> DetectorState {
+        DetectorState {
+            pairs: self.pairs.clone(),
+            detections: self.detections,
+            x_ref: self.x_ref.clone(),
+        }
+    }
+
+    /// Restores a state saved by [`Self::state`] (of a detector with the same buffer).
+    pub fn set_state(&mut self, s: &DetectorState) {
+        self.pairs.clone_from(&s.pairs);
+        self.detections = s.detections;
+        self.x_ref.clone_from(&s.x_ref);
     }
 
     /// Re-detects if needed (first call, or a node moved more than buffer/2). `active` lists the

@@ -73,6 +73,25 @@ fn detection_is_independent_of_thread_count() {
     assert_eq!(run(1), run(2));
 }
 
+#[test]
+fn a_restored_detector_redetects_after_the_same_motion_and_finds_the_same_pairs() {
+    let (mut x, t) = soup(800, 5);
+    let active: Vec<u32> = (0..800).collect();
+    let mut d = Detector::new(0.01);
+    assert!(d.update(&x, &t, &active, |_, _| false));
+    let mut restored = Detector::new(0.01);
+    restored.set_state(&d.state());
+    // Less than half the buffer since the detection: neither re-detects.
+    x[17][0] += 0.004;
+    assert!(!d.update(&x, &t, &active, |_, _| false));
+    assert!(!restored.update(&x, &t, &active, |_, _| false));
+    // More: both re-detect, with the same result.
+    x[17][0] += 0.002;
+    assert!(d.update(&x, &t, &active, |_, _| false));
+    assert!(restored.update(&x, &t, &active, |_, _| false));
+    assert_eq!(d.state(), restored.state());
+}
+
 /// Two unit squares, each cut into two triangles, the top one pushed down by `d` into the bottom one.
 fn squares(d: f64) -> (Vec<[f64; 2]>, Vec<[u32; 3]>) {
     let x = vec![

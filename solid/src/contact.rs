@@ -9,7 +9,9 @@
 //! from the next step on.
 
 use crate::joint_element::JointElements;
-use fdem_contact::{contact_forces, ContactLaw, ContactStats, Detector, FrictionState};
+use fdem_contact::{
+    contact_forces, ContactLaw, ContactStats, Detector, DetectorState, FrictionState,
+};
 use fdem_scene::Discretisation;
 
 /// State of full contact for one solver (internal node and triangle numbering).
@@ -33,7 +35,47 @@ pub struct FullContact {
     pub last: ContactStats,
 }
 
+/// The evolving state of full contact, for solver checkpoints: the detector (candidate pairs,
+/// positions at the last detection, detection count), the friction mobilisation of every
+/// candidate pair, and the taking-part lists as of the last refresh (they lag the joints'
+/// broken flags by up to one step, and the refresh also forces a re-detection, so they are
+/// saved as they are rather than recomputed).
+#[derive(Debug, Clone)]
+pub struct ContactSnapshot {
+    detector: DetectorState,
+    friction: FrictionState,
+    nodes: Vec<u32>,
+    active: Vec<u32>,
+    bonded: Vec<[u32; 2]>,
+    n_broken: usize,
+    last: ContactStats,
+}
+
 impl FullContact {
+    /// A copy of the evolving state.
+    pub fn snapshot(&self) -> ContactSnapshot {
+        ContactSnapshot {
+            detector: self.detector.state(),
+            friction: self.friction.clone(),
+            nodes: self.nodes.clone(),
+            active: self.active.clone(),
+            bonded: self.bonded.clone(),
+            n_broken: self.n_broken,
+            last: self.last,
+        }
+    }
+
+    /// Restores a state saved by [`Self::snapshot`] of the same solver's contact.
+    pub fn restore(&mut self, s: &ContactSnapshot) {
+        self.detector.set_state(&s.detector);
+        self.friction.clone_from(&s.friction);
+        self.nodes.clone_from(&s.nodes);
+        self.active.clone_from(&s.active);
+        self.bonded.clone_from(&s.bonded);
+        self.n_broken = s.n_broken;
+        self.last = s.last;
+    }
+
     /// `disc`: the solver's (renumbered) discretisation; `joint_order[k]` = its joint id of the
     /// solver's joint k; `penalty` p_n (Pa), `friction` tan φ, `shear` k_t (N/m), `buffer` (m,
     /// 0 = 0.2 × the smallest edge).
@@ -180,4 +222,68 @@ pub(crate) fn smallest_edge(disc: &Discretisation) -> f64 {
         }
     }
     h
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::SolidSolver;
+    use fdem_scene::Model;
+
+    /// The sliding block of `scenes/contact_slide.toml`, undamped (it vibrates, so pairs touch
+    /// and separate and friction reverses) and with a tiny detection buffer (so pairs are
+    /// re-detected every few steps).
+    fn chattering_slide() -> Model {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/contact_slide.toml");
+        let mut scene = Model::load(path).unwrap().scene;
+        scene.scene.solid.as_mut().unwrap().damping = 0.0;
+        scene.scene.contact.buffer = 1e-8;
+        Model::build(scene).unwrap()
+    }
+
+    fn bits(s: &SolidSolver) -> Vec<u64> {
+        s.x.iter()
+            .chain(&s.v)
+            .flat_map(|p| [p[0].to_bits(), p[1].to_bits()])
+            .collect()
+    }
+
+    #[test]
+    fn restoring_a_snapshot_continues_bit_identically_with_full_contact() {
+        let model = chattering_slide();
+        let (n, m) = (3000, 3000);
+        let mut s = SolidSolver::new(&model).unwrap();
+        s.advance(n).unwrap();
+        let snap = s.snapshot();
+        let c = s.contact.as_ref().unwrap();
+        let detections_at_snapshot = c.detector.detections;
+        assert!(
+            c.friction.slip.iter().any(|m| m[0] != 0.0),
+            "the friction state must matter"
+        );
+        s.advance(m).unwrap();
+        let a = bits(&s);
+        let c = s.contact.as_ref().unwrap();
+        assert!(
+            c.detector.detections > detections_at_snapshot + 10,
+            "pairs must be re-detected after the snapshot: {} → {}",
+            detections_at_snapshot,
+            c.detector.detections
+        );
+        let (pairs_a, slip_a) = (c.detector.pairs.clone(), c.friction.slip.clone());
+
+        // The same solver, restored.
+        s.restore(&snap);
+        s.advance(m).unwrap();
+        assert!(bits(&s) == a, "restore into the same solver");
+        let c = s.contact.as_ref().unwrap();
+        assert_eq!((&c.detector.pairs, &c.friction.slip), (&pairs_a, &slip_a));
+
+        // A fresh solver of the same model, restored (its detector and friction start empty).
+        let mut fresh = SolidSolver::new(&model).unwrap();
+        fresh.restore(&snap);
+        fresh.advance(m).unwrap();
+        assert!(bits(&fresh) == a, "restore into a fresh solver");
+        assert_eq!(fresh.steps(), n + m);
+    }
 }

@@ -201,7 +201,8 @@ impl SolidSolver {
         self.joints.broken.iter().filter(|&&b| b).count()
     }
 
-    /// Saves the evolving state.
+    /// Saves the evolving state (with contact mode "full", also the contact detector and
+    /// friction state, so that a restore continues bit-identically).
     pub fn snapshot(&self) -> Snapshot {
         Snapshot {
             x: self.x.clone(),
@@ -209,6 +210,7 @@ impl SolidSolver {
             broken: self.joints.broken.clone(),
             damage: self.joints.damage.clone(),
             slip_pl: self.joints.slip_pl.clone(),
+            contact: self.contact.as_ref().map(|c| Box::new(c.snapshot())),
             time: self.time,
             steps: self.steps,
         }
@@ -221,6 +223,13 @@ impl SolidSolver {
         self.joints.broken.copy_from_slice(&s.broken);
         self.joints.damage.copy_from_slice(&s.damage);
         self.joints.slip_pl.copy_from_slice(&s.slip_pl);
+        if let (Some(c), Some(cs)) = (self.contact.as_mut(), s.contact.as_ref()) {
+            c.restore(cs);
+            // Contact loads live in `ext` at the taking-part nodes and are rewritten every step
+            // only there; the restored list may be shorter, so start again from the dead loads
+            // (the follower loads are rewritten every step too).
+            self.ext.copy_from_slice(&self.boundary.dead);
+        }
         self.time = s.time;
         self.steps = s.steps;
     }

@@ -61,6 +61,8 @@ pub struct Snapshot {
     broken: Vec<bool>,
     damage: Vec<[f64; 3]>,
     slip_pl: Vec<[f64; 3]>,
+    /// Contact mode "full": detector, friction state and taking-part lists.
+    contact: Option<Box<crate::contact::ContactSnapshot>>,
     time: f64,
     steps: u64,
 }
