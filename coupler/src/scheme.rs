@@ -16,6 +16,7 @@ use std::time::Instant;
 /// Wall time spent per part of a run, s.
 #[derive(Debug, Clone, Copy, Default, serde::Serialize)]
 pub struct WallTimes {
+    /// Solid steps and the choice of its step (the coupled critical step).
     pub solid_s: f64,
     pub fluid_s: f64,
     /// Copying arrays between the participants (get/set), s.
@@ -89,7 +90,10 @@ impl Coupler {
     /// The window that would come next with at most `max_steps` solid steps (the last window
     /// of a run may be shorter than k). Asks the solid for its step.
     pub fn next_window(&mut self, max_steps: u64) -> Result<Window> {
-        let dt = self.solid.step(&self.ex)?.ok_or_else(|| {
+        let t = Instant::now();
+        let dt = self.solid.step(&self.ex)?;
+        self.wall.solid_s += t.elapsed().as_secs_f64();
+        let dt = dt.ok_or_else(|| {
             Error::Other(format!(
                 "{}: gives no time step (a solid participant must)",
                 self.solid.label()
@@ -210,21 +214,16 @@ impl Coupler {
     fn check(&mut self, w: &Window) -> Result<()> {
         let cure = "Cure: a smaller coupling.sync_steps, fluid.scheme = \"implicit\", or (when available) coupling.scheme = \"implicit\"";
         let ex = &self.ex;
-        for (name, a) in [
-            ("aperture_start", &ex.aperture_start),
-            ("aperture_end", &ex.aperture_end),
-            ("edge_length", &ex.edge_length),
-            ("pressure", &ex.pressure),
-        ] {
-            if let Some(i) = a.iter().position(|v| !v.is_finite()) {
-                return Err(Error::Other(format!(
-                    "window {} (t = {:.6e} s): the coupling diverged: {name}[{i}] = {}. {cure}",
-                    w.index, w.t1, a[i]
-                )));
-            }
-        }
+        // Non-finite apertures and lengths are refused by the fluid's input checks (and the
+        // solid stops on non-finite positions itself); the pressure is checked here.
         if self.fluid.is_none() {
             return Ok(());
+        }
+        if let Some(i) = ex.pressure.iter().position(|v| !v.is_finite()) {
+            return Err(Error::Other(format!(
+                "window {} (t = {:.6e} s): the coupling diverged: pressure[{i}] = {}. {cure}",
+                w.index, w.t1, ex.pressure[i]
+            )));
         }
         let pmax = ex.pressure.iter().fold(0.0f64, |m, &p| m.max(p.abs()));
         if pmax > 100.0 * self.bulk_modulus {
