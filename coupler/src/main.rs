@@ -63,7 +63,7 @@ struct RunArgs {
     /// Solid steps per sync window (overrides `[coupling] sync_steps`).
     #[arg(long)]
     sync_steps: Option<u64>,
-    /// Field output every N windows (overrides `[output] interval`).
+    /// Field output every N solid steps (overrides `[output] interval`).
     #[arg(long)]
     output_every: Option<u64>,
     /// Run the fluid as an external process (a shell command speaking docs/external.md).

@@ -29,7 +29,7 @@ pub struct RunOptions {
     pub no_log: bool,
     /// Leave the non-deterministic `/timing` topic out of the log (byte-identical logs).
     pub no_timing: bool,
-    /// Field output every N windows (overrides `[output] interval`).
+    /// Field output every N solid steps (overrides `[output] interval`).
     pub output_every: Option<u64>,
     /// Run the fluid as an external process speaking the protocol of `docs/external.md`.
     pub fluid_exec: Option<String>,
@@ -242,8 +242,10 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary> {
             l.end_window()?;
             c.wall.logging_s += t.elapsed().as_secs_f64();
         }
+        // Every N solid steps (at the first window end at or past each multiple), or every
+        // `interval` seconds of simulated time.
         let due = match opts.output_every {
-            Some(n) => c.window % n.max(1) == 0,
+            Some(n) => c.steps / n.max(1) > (c.steps - w.steps) / n.max(1),
             None => interval > 0.0 && c.time >= next_output,
         };
         if due {
