@@ -241,6 +241,19 @@ mod tests {
         Model::build(scene).unwrap()
     }
 
+    #[test]
+    fn the_critical_step_with_contact_keeps_the_viscous_factor() {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/contact_impact.toml");
+        let mut scene = Model::load(path).unwrap().scene;
+        let zeta = 0.5;
+        scene.scene.solid.as_mut().unwrap().viscous = zeta;
+        let s = SolidSolver::new(&Model::build(scene).unwrap()).unwrap();
+        let c = s.critical_step();
+        let bound = 2.0 / c.omega_max * ((1.0f64 + zeta * zeta).sqrt() - zeta);
+        assert!(c.dt <= bound * (1.0 + 1e-12), "{} > {bound}", c.dt);
+    }
+
     fn bits(s: &SolidSolver) -> Vec<u64> {
         s.x.iter()
             .chain(&s.v)
