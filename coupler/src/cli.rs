@@ -131,6 +131,17 @@ pub fn network(scene: &Path, out: &Path) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// `fdem fmu`: solid.fmu and fluid.fmu with the scene in their resources. The FMU libraries
+/// (`libsolid.so`, `libfluid.so`) are looked up beside the fdem executable.
+pub fn fmu(scene: &Path, out: &Path) -> Result<ExitCode> {
+    let exe = std::env::current_exe().map_err(|e| fdem_scene::Error::Other(e.to_string()))?;
+    let lib_dir = exe.parent().unwrap_or(Path::new("."));
+    for f in fdem_fmu::package::build_fmus(scene, out, lib_dir)? {
+        eprintln!("wrote {}", f.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 /// `fdem check`: parse, validate, mesh and discretise; report counts.
 pub fn check(scene: &Path) -> Result<ExitCode> {
     let model = Model::load(scene)?;

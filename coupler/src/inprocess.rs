@@ -3,8 +3,8 @@
 
 use crate::participant::{Diagnostics, Exchange, Participant, Role, Window};
 use fdem_fluid::FluidSolver;
-use fdem_scene::scene::TimeStep;
 use fdem_scene::{Error, Model, Network, Result};
+use fdem_solid::coupled_step::{ExchangeView, StepRule};
 use fdem_solid::{Apertures, SolidSolver};
 use std::path::{Path, PathBuf};
 
@@ -12,11 +12,8 @@ use std::path::{Path, PathBuf};
 pub struct SolidParticipant {
     pub solver: SolidSolver,
     network: Network,
-    /// `[solid] dt`: `None` = automatic (safety × coupled critical step).
-    fixed_dt: Option<f64>,
-    safety: f64,
-    /// K_w and δ₀ of the scene's fluid (the pressure stiffening of the faces), if any.
-    fluid: Option<(f64, f64)>,
+    /// `[solid] dt` and the fluid's pressure stiffening (DESIGN §7).
+    rule: StepRule,
     apertures: Apertures,
     writer: Option<fdem_solid::output::Writer>,
 }
@@ -26,51 +23,13 @@ impl SolidParticipant {
         let mut solver = SolidSolver::new(model)?;
         solver.set_threads(threads)?;
         let scene = &model.scene.scene;
-        let solid = scene.solid.as_ref();
         Ok(SolidParticipant {
             solver,
             network: model.network.clone(),
-            fixed_dt: match solid.map(|s| s.dt) {
-                Some(TimeStep::Fixed(dt)) => Some(dt),
-                _ => None,
-            },
-            safety: solid.map(|s| s.dt_safety).unwrap_or(0.9),
-            fluid: scene
-                .fluid
-                .as_ref()
-                .map(|f| (f.bulk_modulus, f.initial_aperture)),
+            rule: StepRule::from_scene(scene),
             apertures: Apertures::default(),
             writer: None,
         })
-    }
-
-    /// The normal stiffness the pressurised fluid adds at each hydraulic node, N/m (DESIGN §7):
-    /// k_f = K_w L² / V with L half the length of the node's broken edges whose two ends carry
-    /// pressure (saturated) and V their half volume (mean aperture, floored at δ₀, × length).
-    /// It bounds the coupled explicit step from the exchanged arrays alone, so a replay of the
-    /// solid takes the same steps.
-    fn fluid_stiffness(&self, ex: &Exchange) -> Vec<f64> {
-        let n = self.network.n_nodes();
-        let Some((kw, d0)) = self.fluid else {
-            return vec![0.0; n];
-        };
-        let (mut len, mut vol) = (vec![0.0; n], vec![0.0; n]);
-        for (e, &[a, b]) in self.network.edge_nodes.iter().enumerate() {
-            let (a, b) = (a as usize, b as usize);
-            if !ex.broken[e] || ex.pressure[a] <= 0.0 || ex.pressure[b] <= 0.0 {
-                continue;
-            }
-            let l = ex.edge_length[e];
-            let v = 0.5 * (ex.aperture_start[e].max(d0) + ex.aperture_end[e].max(d0)) * l;
-            for i in [a, b] {
-                len[i] += 0.5 * l;
-                vol[i] += 0.5 * v;
-            }
-        }
-        len.iter()
-            .zip(&vol)
-            .map(|(&l, &v)| if v > 0.0 { kw * l * l / v } else { 0.0 })
-            .collect()
     }
 }
 
@@ -87,16 +46,14 @@ impl Participant for SolidParticipant {
     }
 
     fn step(&mut self, ex: &Exchange) -> Result<Option<f64>> {
-        let critical = self.solver.critical_step_with(&self.fluid_stiffness(ex))?;
-        let dt = match self.fixed_dt {
-            Some(dt) if dt > critical => {
-                return Err(Error::Other(format!(
-                    "solid.dt = {dt:e} s exceeds the coupled critical step {critical:e} s: the pressurised fluid stiffens the fracture faces (k_f = K_w L²/V, DESIGN §7) and the explicit solid would diverge. Cure: solid.dt = \"auto\", a smaller fixed dt, or implicit coupling"
-                )))
-            }
-            Some(dt) => dt,
-            None => self.safety * critical,
+        let view = ExchangeView {
+            aperture_start: &ex.aperture_start,
+            aperture_end: &ex.aperture_end,
+            edge_length: &ex.edge_length,
+            broken: &ex.broken,
+            pressure: &ex.pressure,
         };
+        let dt = self.rule.step(&self.solver, &self.network, &view)?;
         if dt != self.solver.dt() {
             self.solver.set_dt(dt)?;
         }

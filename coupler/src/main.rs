@@ -34,6 +34,13 @@ enum Command {
     },
     /// Validate a scene and its mesh without running anything.
     Check { scene: PathBuf },
+    /// Build solid.fmu and fluid.fmu (FMI 3.0 co-simulation) with the scene embedded.
+    Fmu {
+        scene: PathBuf,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Run verification cases against analytical solutions.
     Verify(CaseCommand),
     /// Run benchmarks (release builds; timing is reported, never asserted).
@@ -144,6 +151,7 @@ fn main() -> ExitCode {
         Command::Mesh { scene, out } => cli::mesh(&scene, &out),
         Command::Network { scene, out } => cli::network(&scene, &out),
         Command::Check { scene } => cli::check(&scene),
+        Command::Fmu { scene, out } => cli::fmu(&scene, &out),
         Command::Verify(c) => cli::run_cases(
             &fdem_coupler::cases::verify(),
             c.case,

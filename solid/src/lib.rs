@@ -21,6 +21,7 @@
 pub mod bench;
 pub mod boundary;
 pub mod contact;
+pub mod coupled_step;
 pub mod gather;
 pub mod joint;
 pub mod joint_element;

@@ -53,15 +53,19 @@ pub struct Apertures {
     pub broken: Vec<bool>,
 }
 
-/// A copy of the evolving state, for checkpoints of implicit coupling.
-#[derive(Debug, Clone)]
+/// A copy of the evolving state, for checkpoints of implicit coupling and FMU states
+/// (serialisable with serde; use an exact float format such as serde_json with
+/// `float_roundtrip`).
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Snapshot {
     x: Vec<[f64; 2]>,
     v: Vec<[f64; 2]>,
     broken: Vec<bool>,
     damage: Vec<[f64; 3]>,
     slip_pl: Vec<[f64; 3]>,
-    /// Contact mode "full": detector, friction state and taking-part lists.
+    /// Contact mode "full": detector, friction state and taking-part lists (not serialised:
+    /// the solid FMU refuses to serialise a state in that mode).
+    #[serde(skip)]
     contact: Option<Box<crate::contact::ContactSnapshot>>,
     time: f64,
     steps: u64,

@@ -1,0 +1,100 @@
+//! The solid's time step in a coupled run (DESIGN §7): the explicit critical step including the
+//! stiffness the pressurised fluid adds to the fracture faces, computed from the exchanged
+//! arrays alone (so a replayed solid, the in-process participant and the solid FMU take the same
+//! steps).
+
+use crate::SolidSolver;
+use fdem_scene::scene::{Scene, TimeStep};
+use fdem_scene::{Error, Network, Result};
+
+/// The exchanged arrays the step depends on (DESIGN §7; edge arrays in network edge order,
+/// `pressure` in network node order).
+#[derive(Debug, Clone, Copy)]
+pub struct ExchangeView<'a> {
+    pub aperture_start: &'a [f64],
+    pub aperture_end: &'a [f64],
+    pub edge_length: &'a [f64],
+    pub broken: &'a [bool],
+    pub pressure: &'a [f64],
+}
+
+/// The step rule of a scene: `[solid] dt` (fixed or automatic with `dt_safety`) and the fluid's
+/// K_w and δ₀.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepRule {
+    /// `[solid] dt`: `None` = automatic (safety × coupled critical step).
+    pub fixed_dt: Option<f64>,
+    pub safety: f64,
+    /// K_w and δ₀ of the scene's fluid (the pressure stiffening of the faces), if any.
+    pub fluid: Option<(f64, f64)>,
+}
+
+impl StepRule {
+    pub fn from_scene(scene: &Scene) -> StepRule {
+        let solid = scene.solid.as_ref();
+        StepRule {
+            fixed_dt: match solid.map(|s| s.dt) {
+                Some(TimeStep::Fixed(dt)) => Some(dt),
+                _ => None,
+            },
+            safety: solid.map(|s| s.dt_safety).unwrap_or(0.9),
+            fluid: scene
+                .fluid
+                .as_ref()
+                .map(|f| (f.bulk_modulus, f.initial_aperture)),
+        }
+    }
+
+    /// The normal stiffness the pressurised fluid adds at each hydraulic node, N/m (DESIGN §7):
+    /// k_f = K_w L² / V with L half the length of the node's broken edges whose two ends carry
+    /// pressure (saturated) and V their half volume (mean aperture, floored at δ₀, × length).
+    pub fn fluid_stiffness(&self, network: &Network, ex: &ExchangeView) -> Vec<f64> {
+        let n = network.n_nodes();
+        let Some((kw, d0)) = self.fluid else {
+            return vec![0.0; n];
+        };
+        let (mut len, mut vol) = (vec![0.0; n], vec![0.0; n]);
+        for (e, &[a, b]) in network.edge_nodes.iter().enumerate() {
+            let (a, b) = (a as usize, b as usize);
+            if !ex.broken[e] || ex.pressure[a] <= 0.0 || ex.pressure[b] <= 0.0 {
+                continue;
+            }
+            let l = ex.edge_length[e];
+            let v = 0.5 * (ex.aperture_start[e].max(d0) + ex.aperture_end[e].max(d0)) * l;
+            for i in [a, b] {
+                len[i] += 0.5 * l;
+                vol[i] += 0.5 * v;
+            }
+        }
+        len.iter()
+            .zip(&vol)
+            .map(|(&l, &v)| if v > 0.0 { kw * l * l / v } else { 0.0 })
+            .collect()
+    }
+
+    /// The step for the next window, s: the fixed `[solid] dt` (refused above the coupled
+    /// critical step) or safety × the coupled critical step.
+    pub fn step(&self, solver: &SolidSolver, network: &Network, ex: &ExchangeView) -> Result<f64> {
+        for (name, n, want) in [
+            ("aperture_start", ex.aperture_start.len(), network.n_edges()),
+            ("aperture_end", ex.aperture_end.len(), network.n_edges()),
+            ("edge_length", ex.edge_length.len(), network.n_edges()),
+            ("broken", ex.broken.len(), network.n_edges()),
+            ("pressure", ex.pressure.len(), network.n_nodes()),
+        ] {
+            if n != want {
+                return Err(Error::Other(format!(
+                    "time step: {name} has {n} values, the network needs {want}"
+                )));
+            }
+        }
+        let critical = solver.critical_step_with(&self.fluid_stiffness(network, ex))?;
+        match self.fixed_dt {
+            Some(dt) if dt > critical => Err(Error::Other(format!(
+                "solid.dt = {dt:e} s exceeds the coupled critical step {critical:e} s: the pressurised fluid stiffens the fracture faces (k_f = K_w L²/V, DESIGN §7) and the explicit solid would diverge. Cure: solid.dt = \"auto\", a smaller fixed dt, or implicit coupling"
+            ))),
+            Some(dt) => Ok(dt),
+            None => Ok(self.safety * critical),
+        }
+    }
+}
