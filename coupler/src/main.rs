@@ -14,6 +14,10 @@ use std::process::ExitCode;
 struct Args {
     #[command(subcommand)]
     command: Command,
+    /// Refuse, before meshing, a scene whose estimated memory exceeds this many GB (the memory
+    /// available on the machine is always a limit).
+    #[arg(long, global = true, value_name = "GB")]
+    max_memory: Option<f64>,
 }
 
 #[derive(Subcommand)]
@@ -147,6 +151,13 @@ struct CaseCommand {
 
 fn main() -> ExitCode {
     let args = Args::parse();
+    if let Some(gb) = args.max_memory {
+        if !(gb.is_finite() && gb > 0.0) {
+            eprintln!("error: --max-memory: must be a positive number of GB, got {gb}");
+            return ExitCode::from(2);
+        }
+        fdem_scene::resources::set_memory_limit(Some((gb * 1e9) as u64));
+    }
     let result = match args.command {
         Command::Mesh { scene, out } => cli::mesh(&scene, &out),
         Command::Network { scene, out } => cli::network(&scene, &out),

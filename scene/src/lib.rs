@@ -11,6 +11,7 @@ pub mod mesh;
 pub mod model;
 pub mod network;
 pub mod report;
+pub mod resources;
 pub mod scene;
 pub mod vtu;
 

@@ -43,7 +43,20 @@ impl LoadedScene {
 /// Reads, parses and validates a scene file.
 pub fn load(path: impl AsRef<Path>) -> Result<LoadedScene> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let line = e.as_bytes()[..at].iter().filter(|&&c| c == b'\n').count() + 1;
+        Error::Scene {
+            path: path.to_path_buf(),
+            location: format!("line {line}: "),
+            field: "scene".into(),
+            message: format!(
+                "the file is not UTF-8 text (invalid byte 0x{:02x} at offset {at}); a scene is a TOML text file",
+                e.as_bytes()[at]
+            ),
+        }
+    })?;
     parse(path, text)
 }
 
@@ -59,6 +72,10 @@ pub fn parse(path: impl AsRef<Path>, text: String) -> Result<LoadedScene> {
                     (format!("line {line}: "), field)
                 }
                 None => (String::new(), String::from("scene")),
+            };
+            let field = match field.trim_matches(|c| c == '[' || c == ']').trim() {
+                "" => String::from("scene"),
+                f => f.to_string(),
             };
             return Err(Error::Scene {
                 path,
@@ -222,6 +239,12 @@ fn validate(l: &LoadedScene) -> Result<()> {
                 "the hole must lie strictly inside the domain".into(),
             );
         }
+        if h.segments > MAX_HOLE_SEGMENTS {
+            return err(
+                &f("segments"),
+                format!("at most {MAX_HOLE_SEGMENTS} segments, got {}", h.segments),
+            );
+        }
         if h.segments != 0 && h.segments < 6 {
             return err(
                 &f("segments"),
@@ -248,17 +271,17 @@ fn validate(l: &LoadedScene) -> Result<()> {
                 format!("must lie in [0, 33] degrees, got {}", m.min_angle),
             );
         }
-        let size = s.mesh_size();
-        let est = 2.5 * d.width * d.height / (0.433 * s.mesh_size_near().powi(2).min(size * size));
-        if m.grading == 0.0 && est > m.max_triangles as f64 {
-            return err(
-                "mesh.size",
-                format!(
-                    "about {est:.0} triangles would exceed mesh.max_triangles = {} (is the size in metres?)",
-                    m.max_triangles
-                ),
-            );
+        if m.max_triangles == 0 {
+            return err("mesh.max_triangles", "must be at least 1".into());
         }
+        // Up front, before the mesher allocates anything; the memory guard follows when the
+        // mesh is built (mesh::mesh_scene), so a scene still parses on a smaller machine.
+        crate::resources::check_triangles(
+            crate::resources::builtin_triangles(s),
+            m.max_triangles,
+            "the built-in mesher",
+            |msg| l.error("mesh.size", msg),
+        )?;
     } else if let Some(f) = &m.file {
         let p = l.resolve(f);
         if !p.is_file() {
@@ -297,6 +320,11 @@ fn validate(l: &LoadedScene) -> Result<()> {
                     ),
                 );
             }
+            check_polygon(
+                l,
+                &format!("solid.initial_velocity[{i}].region"),
+                &iv.region,
+            )?;
             finite2(
                 &format!("solid.initial_velocity[{i}].velocity"),
                 iv.velocity,
@@ -335,6 +363,7 @@ fn validate(l: &LoadedScene) -> Result<()> {
                     format!("a zone polygon needs at least 3 points, got {}", z.len()),
                 );
             }
+            check_polygon(l, &format!("joints.zones[{i}]"), z)?;
         }
     }
 
@@ -360,6 +389,34 @@ fn validate(l: &LoadedScene) -> Result<()> {
         }
         if f.from == f.to {
             return err(&name("to"), "the fracture has zero length".into());
+        }
+        let tol = 1e-9 * d.width.max(d.height);
+        for (side, [a, b]) in domain_sides(d).iter().enumerate() {
+            if overlap(f.from, f.to, *a, *b, tol) {
+                return err(
+                    &name("to"),
+                    format!(
+                        "the fracture runs along the domain's {} side; move it inside",
+                        ["bottom", "right", "top", "left"][side]
+                    ),
+                );
+            }
+        }
+        for (j, o) in s.fractures.iter().enumerate().take(i) {
+            if overlap(f.from, f.to, o.from, o.to, tol) {
+                return err(
+                    &name("to"),
+                    format!("fracture {i} overlaps fracture {j} (collinear and sharing a stretch); merge them"),
+                );
+            }
+        }
+        for (h, hole) in d.holes.iter().enumerate() {
+            if through_hole(f.from, f.to, hole) {
+                return err(
+                    &name("to"),
+                    format!("the fracture passes through hole {h}; end it on the hole wall"),
+                );
+            }
         }
         non_negative(&name("aperture"), f.aperture)?;
     }
@@ -456,6 +513,33 @@ fn validate(l: &LoadedScene) -> Result<()> {
             }
         }
         positive(&name("aperture"), w.aperture)?;
+        let tol = 1e-9 * d.width.max(d.height);
+        let segs: Vec<[[f64; 2]; 2]> = w.points.windows(2).map(|p| [p[0], p[1]]).collect();
+        for (k, sg) in segs.iter().enumerate() {
+            if sg[0] == sg[1] {
+                return err(
+                    &name("points"),
+                    format!("points {k} and {} coincide", k + 1),
+                );
+            }
+            for (m, o) in segs.iter().enumerate().take(k) {
+                let crosses = m + 1 < k && proper_cross(sg[0], sg[1], o[0], o[1]);
+                if crosses || overlap(sg[0], sg[1], o[0], o[1], tol) {
+                    return err(
+                        &name("points"),
+                        format!("the well crosses or runs back over itself (segments {m} and {k})"),
+                    );
+                }
+            }
+            for (h, hole) in d.holes.iter().enumerate() {
+                if through_hole(sg[0], sg[1], hole) {
+                    return err(
+                        &name("points"),
+                        format!("segment {k} of the well passes through hole {h}"),
+                    );
+                }
+            }
+        }
     }
 
     for (i, inj) in s.injection.iter().enumerate() {
@@ -514,6 +598,85 @@ fn validate(l: &LoadedScene) -> Result<()> {
     }
     positive("coupling.tolerance", s.coupling.tolerance)?;
     non_negative("output.interval", s.output.interval)?;
+    Ok(())
+}
+
+/// Largest `segments` of a hole (a guard against a typing slip allocating millions of points).
+const MAX_HOLE_SEGMENTS: usize = 100_000;
+
+fn domain_sides(d: &Domain) -> [[[f64; 2]; 2]; 4] {
+    let [x0, y0] = d.origin;
+    let (x1, y1) = (x0 + d.width, y0 + d.height);
+    [
+        [[x0, y0], [x1, y0]],
+        [[x1, y0], [x1, y1]],
+        [[x1, y1], [x0, y1]],
+        [[x0, y1], [x0, y0]],
+    ]
+}
+
+fn cross(o: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+}
+
+/// Segments ab and cd are collinear (within `tol`) and share a stretch of positive length.
+fn overlap(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2], tol: f64) -> bool {
+    let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+    if len == 0.0 {
+        return false;
+    }
+    // Distances of c and d from the line ab.
+    if (cross(a, b, c) / len).abs() > tol || (cross(a, b, d) / len).abs() > tol {
+        return false;
+    }
+    let t = |p: [f64; 2]| ((p[0] - a[0]) * (b[0] - a[0]) + (p[1] - a[1]) * (b[1] - a[1])) / len;
+    let (tc, td) = (t(c), t(d));
+    let (lo, hi) = (tc.min(td).max(0.0), tc.max(td).min(len));
+    hi - lo > tol
+}
+
+/// Segments ab and cd cross at a point interior to both.
+fn proper_cross(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
+    let (d1, d2) = (cross(a, b, c), cross(a, b, d));
+    let (d3, d4) = (cross(c, d, a), cross(c, d, b));
+    d1 * d2 < 0.0 && d3 * d4 < 0.0
+}
+
+/// Segment ab passes through the inside of the hole (beyond touching its wall).
+fn through_hole(a: [f64; 2], b: [f64; 2], h: &Hole) -> bool {
+    crate::mesh::dist_to_segment(h.center, a, b) < h.radius * (1.0 - 1e-6)
+}
+
+/// A polygon (zone, region) must not cross itself and must enclose an area.
+fn check_polygon(l: &LoadedScene, field: &str, poly: &[[f64; 2]]) -> Result<()> {
+    let n = poly.len();
+    for p in poly {
+        if !(p[0].is_finite() && p[1].is_finite()) {
+            return Err(l.error(field, format!("must be finite, got {p:?}")));
+        }
+    }
+    for k in 0..n {
+        for m in 0..k {
+            let adjacent = k == m + 1 || (m == 0 && k == n - 1);
+            if !adjacent && proper_cross(poly[k], poly[(k + 1) % n], poly[m], poly[(m + 1) % n]) {
+                return Err(l.error(
+                    field,
+                    format!("the polygon crosses itself (edges {m} and {k})"),
+                ));
+            }
+        }
+    }
+    let area2: f64 = (0..n)
+        .map(|k| cross([0.0, 0.0], poly[k], poly[(k + 1) % n]))
+        .sum();
+    let scale = poly
+        .iter()
+        .map(|p| p[0].abs().max(p[1].abs()))
+        .fold(0.0, f64::max)
+        .max(f64::MIN_POSITIVE);
+    if !(area2.abs() > 1e-12 * scale * scale) {
+        return Err(l.error(field, "the polygon encloses no area"));
+    }
     Ok(())
 }
 

@@ -24,41 +24,86 @@ fn shipped_scenes_parse() {
     assert!(n >= 8, "expected the shipped scenes, found {n}");
 }
 
-#[test]
-fn bad_scenes_give_one_clear_message() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad");
+/// The bad-input corpus `tests/bad/` (docs/reliability.md): every case is a scene file whose
+/// first line is `# expect: <substring>` (or, for files that cannot carry a comment — empty,
+/// binary — a `<name>.expect` file beside it). Meshes the cases refer to live in `tests/bad/msh/`.
+fn bad_cases() -> Vec<(std::path::PathBuf, String)> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/bad");
     let mut files: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().path())
+        .filter(|p| p.is_file() && p.extension().is_none_or(|e| e != "expect"))
         .collect();
     files.sort();
-    assert!(files.len() >= 12);
-    for path in files {
-        let text = std::fs::read_to_string(&path).unwrap();
-        let expect = text
-            .lines()
-            .next()
-            .unwrap()
-            .strip_prefix("# expect: ")
-            .expect("expect line");
-        let err = match fdem_scene::load(&path) {
-            Ok(_) => panic!(
-                "{}: accepted, expected an error containing {expect:?}",
-                path.display()
-            ),
-            Err(e) => e.to_string(),
-        };
-        assert!(
-            err.starts_with(&path.display().to_string()),
-            "message must name the file: {err}"
-        );
-        assert!(
-            err.contains(expect),
-            "{}:\n  got      {err:?}\n  expected {expect:?}",
-            path.display()
-        );
-        assert_eq!(err.lines().count(), 1, "one line: {err:?}");
+    files
+        .into_iter()
+        .map(|path| {
+            let sidecar = path.with_file_name(format!(
+                "{}.expect",
+                path.file_name().unwrap().to_string_lossy()
+            ));
+            let expect = if sidecar.is_file() {
+                std::fs::read_to_string(&sidecar)
+                    .unwrap()
+                    .trim()
+                    .to_string()
+            } else {
+                let bytes = std::fs::read(&path).unwrap();
+                String::from_utf8_lossy(&bytes)
+                    .lines()
+                    .next()
+                    .and_then(|l| l.strip_prefix("# expect: "))
+                    .unwrap_or_else(|| panic!("{}: no expect line or .expect file", path.display()))
+                    .to_string()
+            };
+            (path, expect)
+        })
+        .collect()
+}
+
+/// What `fdem check` does short of printing: load, build the model, check the mesh quality.
+fn check(path: &Path) -> Result<(), String> {
+    let model = fdem_scene::Model::load(path).map_err(|e| e.to_string())?;
+    let q = fdem_scene::Quality::of(&model.mesh, model.scene.scene.mesh.min_angle);
+    if q.min_area <= 0.0 {
+        return Err(format!("{}: degenerate triangle", path.display()));
     }
+    Ok(())
+}
+
+#[test]
+fn bad_scenes_give_one_clear_message() {
+    let cases = bad_cases();
+    assert!(cases.len() >= 30, "the corpus has {} cases", cases.len());
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/bad");
+    let mut failures = vec![];
+    for (path, expect) in cases {
+        let result = std::panic::catch_unwind(|| check(&path));
+        let err = match result {
+            Err(_) => {
+                failures.push(format!("{}: panicked", path.display()));
+                continue;
+            }
+            Ok(Ok(())) => {
+                failures.push(format!(
+                    "{}: accepted, expected an error containing {expect:?}",
+                    path.display()
+                ));
+                continue;
+            }
+            Ok(Err(e)) => e,
+        };
+        // The message names the scene, or the mesh file the scene refers to.
+        let names_file = err.starts_with(&path.display().to_string())
+            || err.starts_with(&dir.join("msh").display().to_string());
+        if !names_file || !err.contains(&expect) || err.lines().count() != 1 {
+            failures.push(format!(
+                "{}:\n  got      {err:?}\n  expected {expect:?} (one line, naming the file)",
+                path.display()
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
 #[test]

@@ -22,17 +22,59 @@ use std::path::Path;
 /// Reads a Gmsh 4.1 mesh for `scene`.
 pub fn read_gmsh(path: &Path, scene: &LoadedScene) -> Result<Mesh> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    read_gmsh_bytes(path, &bytes, scene)
+}
+
+/// Largest N accepted in a `hole:N` / `fracture:N` / `well:N` group name.
+const MAX_GROUP_INDEX: usize = 100_000;
+
+/// Reads a Gmsh 4.1 mesh for `scene` from its bytes; `path` names the file in messages.
+pub fn read_gmsh_bytes(path: &Path, bytes: &[u8], scene: &LoadedScene) -> Result<Mesh> {
     let bad = |message: String| Error::Mesh {
         path: path.to_path_buf(),
         message,
     };
-    let msh = mshio::parse_msh_bytes(&bytes).map_err(|e| {
-        bad(format!(
-            "not a readable Gmsh 4.1 file: {}",
-            first_line(&format!("{e:?}"))
-        ))
-    })?;
-    let names = physical_names(&bytes);
+    if bytes.iter().all(|b| b.is_ascii_whitespace()) {
+        return Err(bad("the file is empty".into()));
+    }
+    match mesh_format(bytes) {
+        None => {
+            return Err(bad(
+                "not a Gmsh file: no $MeshFormat section at its start".into(),
+            ))
+        }
+        Some(v) if v != "4.1" => {
+            return Err(bad(format!(
+                "$MeshFormat: version {v:?} is not supported; export the mesh as Gmsh 4.1 (ASCII or binary)"
+            )))
+        }
+        Some(_) => {}
+    }
+    // The declared sizes, before anything is allocated for them.
+    let (_, n_elements) = crate::resources::gmsh_counts(path, bytes)?;
+    let est = crate::resources::Estimate::from_triangles(n_elements as f64);
+    crate::resources::check_triangles(
+        est.triangles,
+        scene.scene.mesh.max_triangles,
+        "$Elements header",
+        &bad,
+    )?;
+    crate::resources::check_memory(est, "$Elements header", &bad)?;
+    // mshio is third-party code: a panic inside it (an arithmetic overflow on a crafted header)
+    // becomes an error like any other unreadable file.
+    let parsed = std::panic::catch_unwind(|| {
+        mshio::parse_msh_bytes(bytes).map_err(|e| describe_mshio_error(bytes, &e))
+    });
+    let msh = match parsed {
+        Ok(Ok(m)) => m,
+        Ok(Err(e)) => return Err(bad(format!("not a readable Gmsh 4.1 file: {e}"))),
+        Err(_) => {
+            return Err(bad(
+                "not a readable Gmsh 4.1 file: the reader failed on a malformed section".into(),
+            ))
+        }
+    };
+    let names = physical_names(bytes);
     let name_of = |dim: i32, tag: i32| {
         names
             .get(&(dim, tag))
@@ -153,15 +195,49 @@ pub fn read_gmsh(path: &Path, scene: &LoadedScene) -> Result<Mesh> {
         mesh.points.push(coords[tag]);
     }
     let mut zone = vec![];
-    for (t, z) in &tris_tags {
+    // Every directed edge of the counter-clockwise triangles is used once at most: twice means
+    // two triangles lie on the same side of it (a folded / inverted triangle or a duplicate).
+    let mut directed: HashMap<(u32, u32), usize> = HashMap::new();
+    for (k, (t, z)) in tris_tags.iter().enumerate() {
         let mut tri = t.map(|tag| index[&tag]);
+        if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
+            return Err(bad(format!(
+                "$Elements: triangle {} uses node {} twice (nodes {t:?}): zero area",
+                k + 1,
+                if t[0] == t[1] || t[0] == t[2] {
+                    t[0]
+                } else {
+                    t[1]
+                }
+            )));
+        }
         let [a, b, c] = tri.map(|v| mesh.points[v as usize]);
         let area2 = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]);
-        if area2 == 0.0 {
-            return Err(bad(format!("triangle with nodes {t:?} has zero area")));
+        let longest2 = [(a, b), (b, c), (c, a)]
+            .iter()
+            .map(|(p, q)| (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2))
+            .fold(0.0, f64::max);
+        if !(area2.abs() > 1e-10 * longest2) {
+            return Err(bad(format!(
+                "$Elements: triangle {} (nodes {t:?}) has zero area (its nodes are collinear or coincide)",
+                k + 1
+            )));
         }
         if area2 < 0.0 {
             tri.swap(1, 2);
+        }
+        for e in 0..3 {
+            let key = (tri[e], tri[(e + 1) % 3]);
+            if let Some(other) = directed.insert(key, k) {
+                let tags = |t: usize| tris_tags[t].0;
+                return Err(bad(format!(
+                    "$Elements: triangles {} (nodes {:?}) and {} (nodes {:?}) overlap across their common edge: an inverted (folded) or duplicate triangle",
+                    other + 1,
+                    tags(other),
+                    k + 1,
+                    t
+                )));
+            }
         }
         mesh.triangles.push(tri);
         zone.push(*z);
@@ -190,6 +266,13 @@ pub fn read_gmsh(path: &Path, scene: &LoadedScene) -> Result<Mesh> {
                 v.resize(n + 1, vec![]);
             }
         };
+        let n_of = [numbered("hole"), numbered("fracture"), numbered("well")];
+        if let Some(n) = n_of.iter().flatten().find(|&&n| n >= MAX_GROUP_INDEX) {
+            return Err(bad(format!(
+                "$PhysicalNames: group '{name}': index {n} is too large (at most {})",
+                MAX_GROUP_INDEX - 1
+            )));
+        }
         if let Some(n) = numbered("hole") {
             grow(&mut mesh.holes, n);
             mesh.holes[n].push([a, b]);
@@ -235,8 +318,39 @@ pub fn read_gmsh(path: &Path, scene: &LoadedScene) -> Result<Mesh> {
     Ok(mesh)
 }
 
-fn first_line(s: &str) -> String {
-    s.lines().next().unwrap_or("").chars().take(200).collect()
+/// `line N: in <section> > <part>: <what>` from mshio's backtrace (innermost location).
+fn describe_mshio_error(bytes: &[u8], e: &mshio::MshParserError<&[u8]>) -> String {
+    let trace = e.filtered_backtrace();
+    let Some((at, kind)) = trace.first() else {
+        return "unknown error".into();
+    };
+    let offset = bytes.len().saturating_sub(at.len());
+    let line = bytes[..offset].iter().filter(|&&c| c == b'\n').count() + 1;
+    let contexts: Vec<String> = trace[1..]
+        .iter()
+        .rev()
+        .map(|(_, k)| k.context().map(str::to_string).unwrap_or(k.to_string()))
+        .collect();
+    let what = kind
+        .context()
+        .map(str::to_string)
+        .unwrap_or(kind.to_string());
+    let mut msg = format!("line {line}: ");
+    if !contexts.is_empty() {
+        msg += &format!("in {}: ", contexts.join(" > "));
+    }
+    msg += what.trim_end_matches('.');
+    if kind.context().is_some() {
+        msg += " is missing or malformed";
+    }
+    msg.chars().take(400).collect()
+}
+
+/// The version in `$MeshFormat` (`"4.1"`), if the file starts with that section.
+fn mesh_format(bytes: &[u8]) -> Option<String> {
+    let text = String::from_utf8_lossy(&bytes[..bytes.len().min(256)]).into_owned();
+    let rest = text.trim_start().strip_prefix("$MeshFormat")?;
+    rest.split_whitespace().next().map(str::to_string)
 }
 
 /// `$PhysicalNames`: (dimension, tag) → name. The section is text even in binary files.

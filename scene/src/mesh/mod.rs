@@ -4,9 +4,10 @@ mod builtin;
 mod gmsh;
 mod quality;
 
+pub(crate) use builtin::dist_to_segment;
 pub use builtin::point_in_polygon;
 pub use builtin::{mesh_scene_geometry, SizeField};
-pub use gmsh::read_gmsh;
+pub use gmsh::{read_gmsh, read_gmsh_bytes};
 pub use quality::Quality;
 
 use crate::error::Result;
@@ -87,7 +88,15 @@ impl Mesh {
 pub fn mesh_scene(scene: &LoadedScene) -> Result<Mesh> {
     match &scene.scene.mesh.file {
         Some(f) => read_gmsh(&scene.resolve(f), scene),
-        None => mesh_scene_geometry(scene),
+        None => {
+            let est = crate::resources::Estimate::from_triangles(
+                crate::resources::builtin_triangles(&scene.scene),
+            );
+            crate::resources::check_memory(est, "the built-in mesher", |m| {
+                scene.error("mesh.size", m)
+            })?;
+            mesh_scene_geometry(scene)
+        }
     }
 }
 
