@@ -16,6 +16,8 @@ pub struct SolidParticipant {
     rule: StepRule,
     apertures: Apertures,
     writer: Option<fdem_solid::output::Writer>,
+    /// State at the start of the current window, for its re-runs (implicit coupling).
+    start: Option<(u64, fdem_solid::Snapshot)>,
 }
 
 impl SolidParticipant {
@@ -29,6 +31,7 @@ impl SolidParticipant {
             rule: StepRule::from_scene(scene),
             apertures: Apertures::default(),
             writer: None,
+            start: None,
         })
     }
 }
@@ -67,6 +70,11 @@ impl Participant for SolidParticipant {
     }
 
     fn advance(&mut self, w: &Window) -> Result<()> {
+        if w.iteration == 0 {
+            self.start = w.rerun.then(|| (w.index, self.solver.snapshot()));
+        } else {
+            self.solver.restore(start_of(&self.start, w)?);
+        }
         self.solver.advance(w.steps)
     }
 
@@ -108,12 +116,14 @@ impl Participant for SolidParticipant {
 /// The fracture-network flow solver as a participant.
 pub struct FluidParticipant {
     pub solver: FluidSolver,
+    start: Option<(u64, fdem_fluid::FluidState)>,
 }
 
 impl FluidParticipant {
     pub fn new(model: &Model) -> Result<FluidParticipant> {
         Ok(FluidParticipant {
             solver: FluidSolver::new(model)?,
+            start: None,
         })
     }
 }
@@ -136,6 +146,11 @@ impl Participant for FluidParticipant {
             .map_err(|e| Error::Other(format!("fluid: aperture input: {e}")))
     }
     fn advance(&mut self, w: &Window) -> Result<()> {
+        if w.iteration == 0 {
+            self.start = w.rerun.then(|| (w.index, self.solver.checkpoint()));
+        } else {
+            self.solver.restore(start_of(&self.start, w)?)?;
+        }
         self.solver.advance(w.t0, w.t1).map(|_| ())
     }
     fn get_outputs(&mut self, ex: &mut Exchange) -> Result<()> {
@@ -149,5 +164,17 @@ impl Participant for FluidParticipant {
             wetted_length: Some(self.solver.wetted_length()),
             ..Default::default()
         }
+    }
+}
+
+/// The window contract of the trait: iteration 0 of a window keeps the state it starts from;
+/// iteration k > 0 returns to that state first (an implicit re-run of the window).
+fn start_of<'a, S>(start: &'a Option<(u64, S)>, w: &Window) -> Result<&'a S> {
+    match start {
+        Some((index, s)) if *index == w.index => Ok(s),
+        _ => Err(Error::Other(format!(
+            "iteration {} of window {} without its iteration 0",
+            w.iteration, w.index
+        ))),
     }
 }

@@ -1,5 +1,6 @@
 //! fdem-coupler: coupling schemes, participants, the coupling log, and the `fdem` CLI.
 
+pub mod accelerate;
 pub mod cases;
 pub mod cli;
 pub mod external;

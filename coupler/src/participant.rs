@@ -34,6 +34,8 @@ pub struct Window {
     pub t1: f64,
     pub steps: u64,
     pub dt: f64,
+    /// The window may be re-run (implicit coupling): participants keep its start state.
+    pub rerun: bool,
 }
 
 /// The exchanged arrays (DESIGN §7). Edge arrays have `n_edges` entries in network edge order,
@@ -108,7 +110,10 @@ pub trait Participant: Send {
     }
     /// Reads this participant's inputs from `ex`.
     fn set_inputs(&mut self, ex: &Exchange) -> Result<()>;
-    /// Advances over the window.
+    /// Advances over the window. Iteration 0 of a window starts from the current state (and
+    /// the participant keeps that state); iteration k > 0 first returns to the state the
+    /// window started from (implicit coupling re-runs a window until it converges). The same
+    /// rule holds for external processes (docs/external.md) and FMUs (get/set FMU state).
     fn advance(&mut self, w: &Window) -> Result<()>;
     /// Writes this participant's outputs into `ex` (the other half is left alone).
     fn get_outputs(&mut self, ex: &mut Exchange) -> Result<()>;

@@ -70,6 +70,12 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayReport> {
     let scheme = match meta.get("scheme").map(String::as_str) {
         Some("Jacobi") => CouplingScheme::Jacobi,
         Some("GaussSeidel") | None => CouplingScheme::GaussSeidel,
+        Some("Implicit") => {
+            return Err(Error::Other(format!(
+                "{}: replay of implicit-coupling logs is not available yet (the log holds every iteration's outputs and residuals, but not yet the relaxed pressure each solid iteration received)",
+                opts.log.display()
+            )))
+        }
         Some(other) => {
             return Err(Error::Other(format!(
                 "{}: coupling scheme {other:?} cannot be replayed",
@@ -155,6 +161,7 @@ fn replay_window(
         t1: cur.t1,
         steps: 0,
         dt: 0.0,
+        rerun: false,
     };
     match role {
         Role::Solid => {

@@ -4,11 +4,13 @@
 
 use crate::inprocess::{FluidParticipant, SolidParticipant};
 use crate::log::{
-    Diagnostics as LogDiagnostics, Event, EventKind, LogWriter, Timing, Topic, WriterOptions,
+    Diagnostics as LogDiagnostics, Event, EventKind, LogWriter, Residual, Timing, Topic,
+    WriterOptions,
 };
 use crate::participant::{Exchange, Participant, Window};
 use crate::scheme::Coupler;
 use crate::tips::{fracture_tips, snapshot_png};
+use fdem_scene::scene::CouplingScheme;
 use fdem_scene::{Error, Model, Result};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -57,6 +59,9 @@ pub struct RunSummary {
     pub wetted_length: Option<f64>,
     pub kinetic_energy: Option<f64>,
     pub fracture_tips: Vec<[f64; 2]>,
+    /// Implicit coupling: iterations over the run and per window (`None` for explicit schemes).
+    pub coupling_iterations: Option<u64>,
+    pub iterations_per_window: Option<f64>,
     pub outputs: Vec<serde_json::Value>,
 }
 
@@ -114,6 +119,8 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary> {
         sizes,
         kw,
     )?;
+    c.implicit = crate::scheme::Implicit::from_scene(coupling);
+    c.implicit.record = !opts.no_log;
 
     let log_path = out.join(if scene.output.log.is_empty() {
         "coupling.mcap"
@@ -286,6 +293,7 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary> {
     };
     c.finish()?;
     let d = c.diagnostics();
+    let implicit = c.scheme == CouplingScheme::Implicit && c.fluid.is_some();
     let summary = RunSummary {
         scene: opts.scene.clone(),
         out: out.clone(),
@@ -311,6 +319,9 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary> {
         wetted_length: d.wetted_length,
         kinetic_energy: d.kinetic_energy,
         fracture_tips: fracture_tips(&model.network, &c.ex.broken),
+        coupling_iterations: implicit.then_some(c.implicit.total),
+        iterations_per_window: implicit
+            .then(|| c.implicit.total as f64 / c.window.max(1) as f64),
         outputs,
     };
     let path = out.join("summary.json");
@@ -321,22 +332,35 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary> {
 
 /// Records a window's exchanged arrays and diagnostics.
 fn log_window(l: &mut LogWriter, c: &Coupler, w: &Window) -> Result<()> {
-    let ex: &Exchange = &c.ex;
-    let (i, t0, t1) = (w.index, w.t0, w.t1);
-    l.event(&event(w, EventKind::Accept, String::new()))?;
-    l.field(
-        Topic::ApertureStart,
-        i,
-        w.iteration,
-        t0,
-        t1,
-        &ex.aperture_start,
-    )?;
-    l.field(Topic::ApertureEnd, i, w.iteration, t0, t1, &ex.aperture_end)?;
-    l.field(Topic::EdgeLength, i, w.iteration, t0, t1, &ex.edge_length)?;
-    l.broken(i, w.iteration, t0, t1, &ex.broken)?;
-    if c.fluid.is_some() {
-        l.field(Topic::Pressure, i, w.iteration, t0, t1, &ex.pressure)?;
+    let (i, t1) = (w.index, w.t1);
+    let fluid = c.fluid.is_some();
+    // Implicit windows: every iteration's outputs and residual, then the accepted one (the
+    // last iteration, whose outputs are the exchange's).
+    let its = &c.implicit.iterations;
+    if c.scheme == CouplingScheme::Implicit && fluid && w.index > 0 && !its.is_empty() {
+        for it in its {
+            let wi = Window {
+                iteration: it.index,
+                ..*w
+            };
+            let last = it.index + 1 == its.len() as u32;
+            log_arrays(l, &wi, &it.outputs, fluid)?;
+            l.residual(&Residual {
+                window: i,
+                iteration: it.index,
+                pressure_rel: it.residual,
+                aperture_rel: f64::NAN,
+            })?;
+            let kind = if last {
+                EventKind::Accept
+            } else {
+                EventKind::Iteration
+            };
+            l.event(&event(&wi, kind, String::new()))?;
+        }
+    } else {
+        l.event(&event(w, EventKind::Accept, String::new()))?;
+        log_arrays(l, w, &c.ex, fluid)?;
     }
     let d = c.diagnostics();
     l.diagnostics(&LogDiagnostics {
@@ -348,6 +372,18 @@ fn log_window(l: &mut LogWriter, c: &Coupler, w: &Window) -> Result<()> {
         wetted_length: d.wetted_length,
         kinetic_energy: d.kinetic_energy,
     })
+}
+
+fn log_arrays(l: &mut LogWriter, w: &Window, ex: &Exchange, fluid: bool) -> Result<()> {
+    let (i, it, t0, t1) = (w.index, w.iteration, w.t0, w.t1);
+    l.field(Topic::ApertureStart, i, it, t0, t1, &ex.aperture_start)?;
+    l.field(Topic::ApertureEnd, i, it, t0, t1, &ex.aperture_end)?;
+    l.field(Topic::EdgeLength, i, it, t0, t1, &ex.edge_length)?;
+    l.broken(i, it, t0, t1, &ex.broken)?;
+    if fluid {
+        l.field(Topic::Pressure, i, it, t0, t1, &ex.pressure)?;
+    }
+    Ok(())
 }
 
 fn event(w: &Window, kind: EventKind, detail: String) -> Event {
@@ -394,6 +430,7 @@ impl Window {
             t1: 0.0,
             steps: 0,
             dt: 0.0,
+            rerun: false,
         }
     }
 }

@@ -8,8 +8,9 @@
 //! holds, after each window, the latest outputs of both sides; the log records them (see
 //! `docs/coupling.md` for which window's values each participant received).
 
+use crate::accelerate::{residual, Accelerator};
 use crate::participant::{Diagnostics, Exchange, Participant, Role, Window};
-use fdem_scene::scene::CouplingScheme;
+use fdem_scene::scene::{Coupling, CouplingScheme};
 use fdem_scene::{Error, Result};
 use std::time::Instant;
 
@@ -43,6 +44,44 @@ pub struct Coupler {
     /// Bulk modulus of the fluid, Pa (bounds a credible pressure).
     bulk_modulus: f64,
     monitor: PressureMonitor,
+    /// Settings and state of the implicit scheme.
+    pub implicit: Implicit,
+}
+
+/// The implicit scheme: iterate a window until the relative pressure residual
+/// |H(P) − P| / |H(P)| is below `tolerance` (DESIGN §7, `accelerate.rs`).
+pub struct Implicit {
+    pub acc: Accelerator,
+    pub max_iterations: u32,
+    pub tolerance: f64,
+    /// Keep every iteration's exchange of the last window in `iterations` (for the log).
+    pub record: bool,
+    pub iterations: Vec<Iteration>,
+    /// Iterations summed over the run.
+    pub total: u64,
+}
+
+/// One iteration of an implicit window: the pressure the solid received, the outputs of both
+/// participants, and the residual.
+#[derive(Debug, Clone)]
+pub struct Iteration {
+    pub index: u32,
+    pub pressure_in: Vec<f64>,
+    pub outputs: Exchange,
+    pub residual: f64,
+}
+
+impl Implicit {
+    pub fn from_scene(c: &Coupling) -> Implicit {
+        Implicit {
+            acc: Accelerator::new(c.acceleration, c.relaxation, c.reuse),
+            max_iterations: c.max_iterations.max(1),
+            tolerance: c.tolerance,
+            record: false,
+            iterations: vec![],
+            total: 0,
+        }
+    }
 }
 
 impl Coupler {
@@ -55,11 +94,6 @@ impl Coupler {
         sizes: (usize, usize),
         bulk_modulus: f64,
     ) -> Result<Coupler> {
-        if scheme == CouplingScheme::Implicit {
-            return Err(Error::Other(
-                "coupling.scheme = \"implicit\" is not available yet: use \"gauss-seidel\" or \"jacobi\" with a small coupling.sync_steps".into(),
-            ));
-        }
         if sync_steps == 0 {
             return Err(Error::Other(
                 "coupling.sync_steps must be at least 1".into(),
@@ -84,6 +118,7 @@ impl Coupler {
             wall: WallTimes::default(),
             bulk_modulus,
             monitor: PressureMonitor::default(),
+            implicit: Implicit::from_scene(&Coupling::default()),
         })
     }
 
@@ -112,6 +147,7 @@ impl Coupler {
             t1,
             steps,
             dt,
+            rerun: self.scheme == CouplingScheme::Implicit,
         })
     }
 
@@ -147,6 +183,7 @@ impl Coupler {
                     .map_err(|e| ctx(e, "solid"))?;
                 self.wall.exchange_s += t.elapsed().as_secs_f64();
             }
+            (CouplingScheme::Implicit, Some(_)) => self.advance_implicit(w, &ctx)?,
             (CouplingScheme::Jacobi, Some(fluid)) => {
                 let t = Instant::now();
                 fluid.set_inputs(&self.ex).map_err(|e| ctx(e, "fluid"))?;
@@ -197,6 +234,74 @@ impl Coupler {
         self.time = w.t1;
         self.steps += w.steps;
         self.check(w)
+    }
+
+    /// Iterates the window to convergence: the solid with the pressure guess, then the fluid
+    /// with the solid's apertures; the acceleration proposes the next guess. Each re-run starts
+    /// from the window's start state (the participants' `advance` contract).
+    fn advance_implicit(&mut self, w: &Window, ctx: &dyn Fn(Error, &str) -> Error) -> Result<()> {
+        let Some(fluid) = self.fluid.as_mut() else {
+            return Ok(());
+        };
+        let imp = &mut self.implicit;
+        imp.acc.start_window();
+        imp.iterations.clear();
+        let mut p_in = self.ex.pressure.clone();
+        for it in 0..imp.max_iterations {
+            let wi = Window {
+                iteration: it,
+                rerun: true,
+                ..*w
+            };
+            self.ex.pressure.clone_from(&p_in);
+            let t = Instant::now();
+            self.solid
+                .set_inputs(&self.ex)
+                .map_err(|e| ctx(e, "solid"))?;
+            self.wall.exchange_s += t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            self.solid.advance(&wi).map_err(|e| ctx(e, "solid"))?;
+            self.wall.solid_s += t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            self.solid
+                .get_outputs(&mut self.ex)
+                .map_err(|e| ctx(e, "solid"))?;
+            fluid.set_inputs(&self.ex).map_err(|e| ctx(e, "fluid"))?;
+            self.wall.exchange_s += t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            fluid.advance(&wi).map_err(|e| ctx(e, "fluid"))?;
+            self.wall.fluid_s += t.elapsed().as_secs_f64();
+            fluid
+                .get_outputs(&mut self.ex)
+                .map_err(|e| ctx(e, "fluid"))?;
+            let r = residual(&p_in, &self.ex.pressure);
+            imp.total += 1;
+            if imp.record {
+                imp.iterations.push(Iteration {
+                    index: it,
+                    pressure_in: p_in.clone(),
+                    outputs: self.ex.clone(),
+                    residual: r,
+                });
+            }
+            if !r.is_finite() {
+                break;
+            }
+            if r <= imp.tolerance {
+                return Ok(());
+            }
+            p_in = imp.acc.propose(&p_in, &self.ex.pressure);
+        }
+        let last = imp.iterations.last().map(|i| i.residual);
+        Err(Error::Other(format!(
+            "window {} (t = {:.6e} … {:.6e} s): the implicit coupling did not converge in {} iterations (relative pressure residual {}, tolerance {:e}). Cure: a smaller coupling.sync_steps, more coupling.max_iterations, or coupling.acceleration = \"iqn-ils\"",
+            w.index,
+            w.t0,
+            w.t1,
+            imp.max_iterations,
+            last.map(|r| format!("{r:.3e}")).unwrap_or_else(|| "not recorded".into()),
+            imp.tolerance
+        )))
     }
 
     /// Diagnostics of both participants.

@@ -310,3 +310,67 @@ fn an_unstable_coupling_stops_with_a_diagnosis_and_a_valid_log() {
         "no diverged event in the last window"
     );
 }
+
+/// coupled_small with implicit coupling and the given acceleration.
+fn implicit_scene(dir: &Path, acc: &str) -> PathBuf {
+    let text = std::fs::read_to_string(scene()).unwrap().replacen(
+        "scheme = \"gauss-seidel\"",
+        &format!("scheme = \"implicit\"\nacceleration = \"{acc}\"\nmax_iterations = 60"),
+        1,
+    );
+    let s = dir.join(format!("implicit_{acc}.toml"));
+    std::fs::write(&s, text).unwrap();
+    s
+}
+
+#[test]
+fn implicit_coupling_converges_with_every_acceleration_to_the_same_answer() {
+    let dir = tmp("implicit");
+    let mut results = vec![];
+    for acc in ["constant", "aitken", "iqn-ils"] {
+        let s = implicit_scene(&dir, acc);
+        let out = dir.join(acc);
+        ok(&fdem(&[
+            "run",
+            s.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--max-steps",
+            "1500",
+            "--quiet",
+            "--no-timing",
+        ]));
+        let summary: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+        let per_window = summary["iterations_per_window"].as_f64().unwrap();
+        let windows = fdem_coupler::log::LogReader::open(&out.join("coupling.mcap"))
+            .unwrap()
+            .windows();
+        let last = windows.last().unwrap();
+        // Every iteration's residual is logged; the accepted one is below the tolerance.
+        assert!(last.residuals.last().unwrap().pressure_rel <= 1e-6, "{acc}");
+        let p = last.fields[&fdem_coupler::log::Topic::Pressure].clone();
+        let a = last.fields[&fdem_coupler::log::Topic::ApertureStart].clone();
+        results.push((acc, per_window, p, a, summary["broken_joints"].clone()));
+    }
+    // The accelerations reach the same fixed point (to about the tolerance).
+    let (_, _, p0, a0, b0) = &results[0];
+    let rel = |x: &[f64], y: &[f64]| {
+        let d: f64 = x.iter().zip(y).map(|(a, b)| (a - b) * (a - b)).sum();
+        let n: f64 = y.iter().map(|b| b * b).sum();
+        (d / n.max(f64::MIN_POSITIVE)).sqrt()
+    };
+    for (acc, _, p, a, b) in &results[1..] {
+        assert!(rel(p, p0) < 1e-4, "{acc}: pressure differs by {}", rel(p, p0));
+        assert!(rel(a, a0) < 1e-4, "{acc}: aperture differs by {}", rel(a, a0));
+        assert_eq!(b, b0, "{acc}");
+    }
+    // Aitken and IQN-ILS need fewer iterations than constant relaxation (ω = 0.5).
+    let it: Vec<f64> = results.iter().map(|r| r.1).collect();
+    assert!(it[1] < it[0] && it[2] < it[0], "iterations per window {it:?}");
+    // A replay of an implicit log says plainly that it is not supported yet.
+    let log = dir.join("aitken").join("coupling.mcap");
+    let out = fdem(&["replay", log.to_str().unwrap(), "--participant", "fluid"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("implicit"));
+}

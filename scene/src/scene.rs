@@ -454,6 +454,35 @@ pub struct Coupling {
     /// Relative pressure residual for convergence (implicit scheme).
     #[serde(default = "default_tolerance")]
     pub tolerance: f64,
+    /// Acceleration of the implicit iterations.
+    #[serde(default)]
+    pub acceleration: Acceleration,
+    /// Relaxation factor ω: constant relaxation, and the first step of Aitken and IQN-ILS.
+    #[serde(default = "default_relaxation")]
+    pub relaxation: f64,
+    /// IQN-ILS: past windows whose secant information is reused.
+    #[serde(default = "default_reuse")]
+    pub reuse: usize,
+}
+
+/// Acceleration of the implicit coupling iterations.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Acceleration {
+    /// Constant under-relaxation by `relaxation`.
+    Constant,
+    /// Aitken's dynamic relaxation.
+    #[default]
+    Aitken,
+    /// Interface quasi-Newton with inverse Jacobian from a least-squares model.
+    IqnIls,
+}
+
+fn default_relaxation() -> f64 {
+    0.5
+}
+fn default_reuse() -> usize {
+    4
 }
 
 fn default_sync() -> u64 {
@@ -473,6 +502,9 @@ impl Default for Coupling {
             sync_steps: default_sync(),
             max_iterations: default_max_iterations(),
             tolerance: default_tolerance(),
+            acceleration: Acceleration::default(),
+            relaxation: default_relaxation(),
+            reuse: default_reuse(),
         }
     }
 }

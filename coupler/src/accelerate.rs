@@ -1,0 +1,256 @@
+//! Accelerations of the implicit coupling's fixed-point iteration on the pressure
+//! (DESIGN §7): P = H(P), where H runs the solid with P and the fluid with the solid's new
+//! apertures over one window. Each iteration gives H(P_k); the acceleration proposes P_{k+1}.
+//!
+//! - constant under-relaxation: P_{k+1} = P_k + ω r_k, r_k = H(P_k) − P_k;
+//! - Aitken's dynamic relaxation: ω_k = −ω_{k−1} r_{k−1}·(r_k − r_{k−1}) / |r_k − r_{k−1}|²;
+//! - IQN-ILS (Degroote et al. 2009): with the differences of residuals V and of outputs W
+//!   (this window's iterations first, then those kept from up to `reuse` past windows),
+//!   solve min |V α + r_k| by a QR factorisation and set P_{k+1} = H(P_k) + W α. Columns that
+//!   are (nearly) linearly dependent are filtered out of the QR (|R_ii| < ε |R|), which keeps
+//!   the least-squares problem well conditioned when windows are reused.
+//!
+//! Every proposal is bounded to P ≥ 0 (gauge pressure of a fluid that cannot pull).
+
+use fdem_scene::scene::Acceleration;
+
+/// Filtering threshold of the QR (relative to the largest |R_ii|).
+const QR_EPS: f64 = 1e-10;
+
+/// State of the acceleration across iterations and windows.
+#[derive(Debug, Clone)]
+pub struct Accelerator {
+    kind: Acceleration,
+    omega0: f64,
+    reuse: usize,
+    omega: f64,
+    last_r: Option<Vec<f64>>,
+    last_h: Option<Vec<f64>>,
+    /// Difference columns of this window (newest last).
+    v: Vec<Vec<f64>>,
+    w: Vec<Vec<f64>>,
+    /// Columns kept from past windows (newest window first).
+    past: Vec<(Vec<Vec<f64>>, Vec<Vec<f64>>)>,
+}
+
+impl Accelerator {
+    pub fn new(kind: Acceleration, relaxation: f64, reuse: usize) -> Accelerator {
+        Accelerator {
+            kind,
+            omega0: relaxation,
+            reuse,
+            omega: relaxation,
+            last_r: None,
+            last_h: None,
+            v: vec![],
+            w: vec![],
+            past: vec![],
+        }
+    }
+
+    /// Starts a window (keeps IQN-ILS columns of the last one for reuse).
+    pub fn start_window(&mut self) {
+        if !self.v.is_empty() && self.reuse > 0 {
+            let v = std::mem::take(&mut self.v);
+            let w = std::mem::take(&mut self.w);
+            self.past.insert(0, (v, w));
+            self.past.truncate(self.reuse);
+        }
+        self.v.clear();
+        self.w.clear();
+        self.last_r = None;
+        self.last_h = None;
+        self.omega = self.omega0;
+    }
+
+    /// The next input given the current input `p` and output `h` = H(p).
+    pub fn propose(&mut self, p: &[f64], h: &[f64]) -> Vec<f64> {
+        let r: Vec<f64> = h.iter().zip(p).map(|(a, b)| a - b).collect();
+        let next = match self.kind {
+            Acceleration::Constant => relax(p, &r, self.omega0),
+            Acceleration::Aitken => {
+                if let Some(r0) = &self.last_r {
+                    let (mut num, mut den) = (0.0, 0.0);
+                    for (a, b) in r.iter().zip(r0) {
+                        let d = a - b;
+                        num += b * d;
+                        den += d * d;
+                    }
+                    if den > 0.0 {
+                        self.omega = (-self.omega * num / den).clamp(-2.0, 2.0);
+                    }
+                }
+                relax(p, &r, self.omega)
+            }
+            Acceleration::IqnIls => {
+                if let (Some(r0), Some(h0)) = (&self.last_r, &self.last_h) {
+                    self.v.push(r.iter().zip(r0).map(|(a, b)| a - b).collect());
+                    self.w.push(h.iter().zip(h0).map(|(a, b)| a - b).collect());
+                }
+                match self.least_squares(&r) {
+                    Some(alpha) => {
+                        let cols = self.columns();
+                        let mut x = h.to_vec();
+                        for (a, (_, w)) in alpha.iter().zip(cols) {
+                            for (xi, wi) in x.iter_mut().zip(w) {
+                                *xi += a * wi;
+                            }
+                        }
+                        x
+                    }
+                    None => relax(p, &r, self.omega0),
+                }
+            }
+        };
+        self.last_r = Some(r);
+        self.last_h = Some(h.to_vec());
+        next.into_iter().map(|x| x.max(0.0)).collect()
+    }
+
+    /// (V column, W column) pairs: this window's newest first, then past windows'.
+    fn columns(&self) -> Vec<(&Vec<f64>, &Vec<f64>)> {
+        let mut c: Vec<(&Vec<f64>, &Vec<f64>)> = self.v.iter().zip(&self.w).rev().collect();
+        for (v, w) in &self.past {
+            c.extend(v.iter().zip(w).rev());
+        }
+        c
+    }
+
+    /// α minimising |V α + r| over the filtered columns (0 for dropped ones); `None` without
+    /// usable columns.
+    fn least_squares(&self, r: &[f64]) -> Option<Vec<f64>> {
+        let cols = self.columns();
+        if cols.is_empty() {
+            return None;
+        }
+        // Modified Gram–Schmidt with filtering: Q (kept columns), R (upper triangular).
+        let mut q: Vec<Vec<f64>> = vec![];
+        let mut rmat: Vec<Vec<f64>> = vec![]; // rmat[j] = column j of R over kept rows
+        let mut kept: Vec<usize> = vec![];
+        let mut rmax = 0.0f64;
+        for (j, (v, _)) in cols.iter().enumerate() {
+            let mut u = (*v).clone();
+            let mut col = vec![0.0; q.len()];
+            for (i, qi) in q.iter().enumerate() {
+                let d = dot(qi, &u);
+                col[i] = d;
+                for (a, b) in u.iter_mut().zip(qi) {
+                    *a -= d * b;
+                }
+            }
+            let norm = dot(&u, &u).sqrt();
+            rmax = rmax.max(norm);
+            if norm <= QR_EPS * rmax || norm == 0.0 {
+                continue;
+            }
+            for a in u.iter_mut() {
+                *a /= norm;
+            }
+            col.push(norm);
+            q.push(u);
+            rmat.push(col);
+            kept.push(j);
+        }
+        if kept.is_empty() {
+            return None;
+        }
+        // R β = −Qᵀ r, back substitution.
+        let m = kept.len();
+        let rhs: Vec<f64> = q.iter().map(|qi| -dot(qi, r)).collect();
+        let mut beta = vec![0.0; m];
+        for i in (0..m).rev() {
+            let mut s = rhs[i];
+            for k in i + 1..m {
+                s -= rmat[k][i] * beta[k];
+            }
+            beta[i] = s / rmat[i][i];
+        }
+        let mut alpha = vec![0.0; cols.len()];
+        for (b, &j) in beta.iter().zip(&kept) {
+            alpha[j] = *b;
+        }
+        Some(alpha)
+    }
+}
+
+fn relax(p: &[f64], r: &[f64], omega: f64) -> Vec<f64> {
+    p.iter().zip(r).map(|(a, b)| a + omega * b).collect()
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Relative residual |H(p) − p| / |H(p)| (0 when both vanish).
+pub fn residual(p: &[f64], h: &[f64]) -> f64 {
+    let (mut num, mut den) = (0.0, 0.0);
+    for (a, b) in h.iter().zip(p) {
+        num += (a - b) * (a - b);
+        den += a * a;
+    }
+    if num == 0.0 {
+        0.0
+    } else {
+        (num / den.max(f64::MIN_POSITIVE)).sqrt()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A linear contraction H(p) = A p + b with a known fixed point.
+    fn h(p: &[f64]) -> Vec<f64> {
+        vec![
+            0.5 * p[0] + 0.2 * p[1] + 1.0,
+            0.1 * p[0] + 0.6 * p[1] + 2.0,
+            0.1 * p[2] + 3.0,
+        ]
+    }
+
+    fn iterate(kind: Acceleration) -> (usize, Vec<f64>) {
+        let mut acc = Accelerator::new(kind, 0.3, 0);
+        acc.start_window();
+        let mut p = vec![0.0; 3];
+        for k in 0..2000 {
+            let out = h(&p);
+            if residual(&p, &out) < 1e-12 {
+                return (k, p);
+            }
+            p = acc.propose(&p, &out);
+        }
+        (2000, p)
+    }
+
+    #[test]
+    fn every_acceleration_finds_the_fixed_point_and_iqn_is_fastest() {
+        // Fixed point of p = A p + b: solve (I − A) p = b by hand.
+        // [0.5 −0.2; −0.1 0.4] [x y] = [1 2] → det = 0.18, x = (0.4·1 + 0.2·2)/0.18,
+        // y = (0.5·2 + 0.1·1)/0.18; z = 3/0.9.
+        let exact = [0.8 / 0.18, 1.1 / 0.18, 3.0 / 0.9];
+        let mut counts = vec![];
+        for kind in [
+            Acceleration::Constant,
+            Acceleration::Aitken,
+            Acceleration::IqnIls,
+        ] {
+            let (k, p) = iterate(kind);
+            assert!(k < 2000, "{kind:?} did not converge");
+            for (a, b) in p.iter().zip(exact) {
+                assert!((a - b).abs() < 1e-9 * b.abs().max(1.0), "{kind:?}: {p:?}");
+            }
+            counts.push(k);
+        }
+        // IQN-ILS on a 3-dimensional linear map converges in at most n + 1 secant steps.
+        assert!(counts[2] <= 5, "IQN-ILS took {} iterations", counts[2]);
+        assert!(counts[2] < counts[0] && counts[1] < counts[0], "{counts:?}");
+    }
+
+    #[test]
+    fn proposals_are_bounded_to_non_negative_pressure() {
+        let mut acc = Accelerator::new(Acceleration::Constant, 1.0, 0);
+        acc.start_window();
+        let next = acc.propose(&[1.0, 1.0], &[-5.0, 2.0]);
+        assert_eq!(next, vec![0.0, 2.0]);
+    }
+}
