@@ -70,12 +70,7 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayReport> {
     let scheme = match meta.get("scheme").map(String::as_str) {
         Some("Jacobi") => CouplingScheme::Jacobi,
         Some("GaussSeidel") | None => CouplingScheme::GaussSeidel,
-        Some("Implicit") => {
-            return Err(Error::Other(format!(
-                "{}: replay of implicit-coupling logs is not available yet (the log holds every iteration's outputs and residuals, but not yet the relaxed pressure each solid iteration received)",
-                opts.log.display()
-            )))
-        }
+        Some("Implicit") => CouplingScheme::Implicit,
         Some(other) => {
             return Err(Error::Other(format!(
                 "{}: coupling scheme {other:?} cannot be replayed",
@@ -129,15 +124,45 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayReport> {
     // Window 0: the initial outputs.
     p.get_outputs(&mut mine)?;
     compare(&mut report, opts.role, 0, first, &mine, opts.tol);
-    for k in 1..windows.len() {
+    'windows: for k in 1..windows.len() {
         let (prev, cur) = (&windows[k - 1], &windows[k]);
-        let step = replay_window(opts.role, scheme, p.as_mut(), prev, cur, &mut ex, &mut mine);
-        if let Err(e) = step {
-            report.error = Some(format!("window {}: {e}", cur.index));
-            report.ok = false;
-            break;
+        if scheme == CouplingScheme::Implicit {
+            // Every iteration: the solid gets the logged guess, the fluid the logged apertures
+            // of the same iteration; each is compared with its logged outputs.
+            let mut dt = 0.0;
+            for it in 0..cur.iterations.max(1) {
+                let logged = iteration_window(&reader, cur, it);
+                let step = logged.and_then(|lw| {
+                    replay_iteration(
+                        opts.role,
+                        p.as_mut(),
+                        prev,
+                        &lw,
+                        it,
+                        &mut dt,
+                        &mut ex,
+                        &mut mine,
+                    )
+                    .map(|_| lw)
+                });
+                match step {
+                    Ok(lw) => compare(&mut report, opts.role, cur.index, &lw, &mine, opts.tol),
+                    Err(e) => {
+                        report.error = Some(format!("window {} iteration {it}: {e}", cur.index));
+                        report.ok = false;
+                        break 'windows;
+                    }
+                }
+            }
+        } else {
+            let step = replay_window(opts.role, scheme, p.as_mut(), prev, cur, &mut ex, &mut mine);
+            if let Err(e) = step {
+                report.error = Some(format!("window {}: {e}", cur.index));
+                report.ok = false;
+                break;
+            }
+            compare(&mut report, opts.role, cur.index, cur, &mine, opts.tol);
         }
-        compare(&mut report, opts.role, cur.index, cur, &mine, opts.tol);
         report.windows = cur.index;
     }
     p.finish()?;
@@ -191,6 +216,61 @@ fn replay_window(
             };
             fill_solid(ex, src)?;
         }
+    }
+    p.set_inputs(ex)?;
+    p.advance(&w)?;
+    p.get_outputs(mine)
+}
+
+/// Window `cur` with the arrays of iteration `it` in place of the last iteration's.
+fn iteration_window(reader: &LogReader, cur: &LogWindow, it: u32) -> Result<LogWindow> {
+    let mut w = cur.clone();
+    for topic in Topic::ALL {
+        match reader.field(topic, cur.index, it) {
+            Some(v) => {
+                w.fields.insert(topic, v);
+            }
+            None => {
+                w.fields.remove(&topic);
+            }
+        }
+    }
+    Ok(w)
+}
+
+/// One implicit iteration. The solid's step is chosen at iteration 0 (from the previous
+/// window's arrays, as in the run) and kept for the re-runs.
+fn replay_iteration(
+    role: Role,
+    p: &mut dyn Participant,
+    prev: &LogWindow,
+    cur: &LogWindow,
+    it: u32,
+    dt: &mut f64,
+    ex: &mut Exchange,
+    mine: &mut Exchange,
+) -> Result<()> {
+    let mut w = Window {
+        index: cur.index,
+        iteration: it,
+        t0: cur.t0,
+        t1: cur.t1,
+        steps: 0,
+        dt: 0.0,
+        rerun: true,
+    };
+    match role {
+        Role::Solid => {
+            if it == 0 {
+                fill_solid(ex, prev)?;
+                ex.pressure = field(prev, Topic::Pressure)?;
+                *dt = p.step(ex)?.unwrap_or(0.0);
+            }
+            w.dt = *dt;
+            w.steps = ((cur.t1 - cur.t0) / *dt).round().max(1.0) as u64;
+            ex.pressure = field(cur, Topic::PressureIn)?;
+        }
+        Role::Fluid => fill_solid(ex, cur)?,
     }
     p.set_inputs(ex)?;
     p.advance(&w)?;

@@ -320,8 +320,7 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary> {
         kinetic_energy: d.kinetic_energy,
         fracture_tips: fracture_tips(&model.network, &c.ex.broken),
         coupling_iterations: implicit.then_some(c.implicit.total),
-        iterations_per_window: implicit
-            .then(|| c.implicit.total as f64 / c.window.max(1) as f64),
+        iterations_per_window: implicit.then(|| c.implicit.total as f64 / c.window.max(1) as f64),
         outputs,
     };
     let path = out.join("summary.json");
@@ -345,6 +344,7 @@ fn log_window(l: &mut LogWriter, c: &Coupler, w: &Window) -> Result<()> {
             };
             let last = it.index + 1 == its.len() as u32;
             log_arrays(l, &wi, &it.outputs, fluid)?;
+            l.field(Topic::PressureIn, i, it.index, w.t0, t1, &it.pressure_in)?;
             l.residual(&Residual {
                 window: i,
                 iteration: it.index,
@@ -361,6 +361,10 @@ fn log_window(l: &mut LogWriter, c: &Coupler, w: &Window) -> Result<()> {
     } else {
         l.event(&event(w, EventKind::Accept, String::new()))?;
         log_arrays(l, w, &c.ex, fluid)?;
+        if c.scheme == CouplingScheme::Implicit && fluid {
+            // Window 0 of an implicit log: the first guess of window 1.
+            l.field(Topic::PressureIn, i, 0, w.t0, t1, &c.ex.pressure)?;
+        }
     }
     let d = c.diagnostics();
     l.diagnostics(&LogDiagnostics {

@@ -361,16 +361,32 @@ fn implicit_coupling_converges_with_every_acceleration_to_the_same_answer() {
         (d / n.max(f64::MIN_POSITIVE)).sqrt()
     };
     for (acc, _, p, a, b) in &results[1..] {
-        assert!(rel(p, p0) < 1e-4, "{acc}: pressure differs by {}", rel(p, p0));
-        assert!(rel(a, a0) < 1e-4, "{acc}: aperture differs by {}", rel(a, a0));
+        assert!(
+            rel(p, p0) < 1e-4,
+            "{acc}: pressure differs by {}",
+            rel(p, p0)
+        );
+        assert!(
+            rel(a, a0) < 1e-4,
+            "{acc}: aperture differs by {}",
+            rel(a, a0)
+        );
         assert_eq!(b, b0, "{acc}");
     }
     // Aitken and IQN-ILS need fewer iterations than constant relaxation (ω = 0.5).
     let it: Vec<f64> = results.iter().map(|r| r.1).collect();
-    assert!(it[1] < it[0] && it[2] < it[0], "iterations per window {it:?}");
-    // A replay of an implicit log says plainly that it is not supported yet.
-    let log = dir.join("aitken").join("coupling.mcap");
-    let out = fdem(&["replay", log.to_str().unwrap(), "--participant", "fluid"]);
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("implicit"));
+    assert!(
+        it[1] < it[0] && it[2] < it[0],
+        "iterations per window {it:?}"
+    );
+    // Both participants replay an implicit log bit for bit, iteration by iteration (the log
+    // holds the pressure guess each solid iteration received).
+    let log = dir.join("iqn-ils").join("coupling.mcap");
+    for who in ["solid", "fluid"] {
+        let (ok, r) = replay(&log, who, &[]);
+        assert!(ok, "{who} replay of an implicit log: {r:#}");
+        assert_eq!(r["windows"], 300, "{r:#}");
+    }
+    let info = json(ok(&fdem(&["log", "info", log.to_str().unwrap()])));
+    assert!(info.to_string().contains("/coupling/residual"), "{info:#}");
 }

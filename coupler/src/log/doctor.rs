@@ -321,7 +321,11 @@ pub fn doctor(path: &Path) -> Result<DoctorReport> {
         .flat_map(|w| w.topics.iter().copied())
         .collect();
     if !wins.is_empty() {
-        for t in Topic::ALL.iter().filter(|t| !exchanged.contains(t)) {
+        // pressure_in exists in implicit-coupling logs only: its absence says nothing.
+        for t in Topic::ALL
+            .iter()
+            .filter(|t| !exchanged.contains(t) && **t != Topic::PressureIn)
+        {
             warnings.push(format!(
                 "{}: no window has it (not exchanged in this run)",
                 t.name()

@@ -60,16 +60,20 @@ pub enum Topic {
     Broken,
     /// `pressure`, fluid → solid, n_nodes, Pa.
     Pressure,
+    /// The pressure the solid received in an implicit iteration (the accelerated guess, not a
+    /// fluid output), coupler → solid, n_nodes, Pa. Only implicit-coupling logs have it.
+    PressureIn,
 }
 
 impl Topic {
     /// Every array topic, in channel order.
-    pub const ALL: [Topic; 5] = [
+    pub const ALL: [Topic; 6] = [
         Topic::ApertureStart,
         Topic::ApertureEnd,
         Topic::EdgeLength,
         Topic::Broken,
         Topic::Pressure,
+        Topic::PressureIn,
     ];
 
     /// The MCAP topic name (a public contract, see docs/log.md).
@@ -80,6 +84,7 @@ impl Topic {
             Topic::EdgeLength => "/solid/edge_length",
             Topic::Broken => "/solid/broken",
             Topic::Pressure => "/fluid/pressure",
+            Topic::PressureIn => "/solid/pressure_in",
         }
     }
 
@@ -95,7 +100,7 @@ impl Topic {
             Topic::ApertureEnd => "aperture_end",
             Topic::EdgeLength => "edge_length",
             Topic::Broken => "broken",
-            Topic::Pressure => "pressure",
+            Topic::Pressure | Topic::PressureIn => "pressure",
         }
     }
 
@@ -104,14 +109,14 @@ impl Topic {
         match self {
             Topic::ApertureStart | Topic::ApertureEnd | Topic::EdgeLength => "m",
             Topic::Broken => "1",
-            Topic::Pressure => "Pa",
+            Topic::Pressure | Topic::PressureIn => "Pa",
         }
     }
 
     /// The network size the array has: `n_edges` or `n_nodes`.
     pub fn size_key(&self) -> &'static str {
         match self {
-            Topic::Pressure => "n_nodes",
+            Topic::Pressure | Topic::PressureIn => "n_nodes",
             _ => "n_edges",
         }
     }
@@ -120,6 +125,7 @@ impl Topic {
     pub fn from_participant(&self) -> &'static str {
         match self {
             Topic::Pressure => "fluid",
+            Topic::PressureIn => "coupler",
             _ => "solid",
         }
     }
@@ -127,7 +133,7 @@ impl Topic {
     /// The participant that receives the values.
     pub fn to_participant(&self) -> &'static str {
         match self {
-            Topic::Pressure => "solid",
+            Topic::Pressure | Topic::PressureIn => "solid",
             _ => "fluid",
         }
     }

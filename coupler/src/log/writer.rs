@@ -141,7 +141,7 @@ pub(crate) fn mcap_err(path: &Path, e: McapError) -> Error {
 }
 
 struct ChannelIds {
-    fields: [u16; 5],
+    fields: [u16; Topic::ALL.len()],
     event: u16,
     residual: u16,
     diagnostics: u16,
@@ -162,7 +162,7 @@ fn register_channels(w: &mut Writer<Sink>, timing: bool) -> mcap::McapResult<Cha
     } else {
         None
     };
-    let mut fields = [0u16; 5];
+    let mut fields = [0u16; Topic::ALL.len()];
     for (slot, topic) in fields.iter_mut().zip(Topic::ALL) {
         let meta: BTreeMap<String, String> = [
             ("variable", topic.variable()),
