@@ -47,7 +47,8 @@ pub struct Apertures {
     /// joints; the well's aperture for well edges).
     pub start: Vec<f64>,
     pub end: Vec<f64>,
-    /// Current length, m (joint midline; initial length for well edges).
+    /// Length, m: the current joint midline length of broken joints, the initial length of
+    /// intact joints and of well edges.
     pub length: Vec<f64>,
     /// Broken (flowing) edge: broken joints and all well edges.
     pub broken: Vec<bool>,
