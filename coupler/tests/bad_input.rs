@@ -77,10 +77,10 @@ fn max_memory_flag_refuses_a_scene_up_front() {
     let dir = std::env::temp_dir().join(format!("fdem-maxmem-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let scene = dir.join("fine.toml");
-    // About 2.3e6 triangles at 1 mm: under mesh.max_triangles, over a 1 GB limit.
+    // About 9e5 triangles at 2 mm: under mesh.max_triangles, over a 1 GB limit.
     std::fs::write(
         &scene,
-        "[domain]\nwidth = 1.0\nheight = 1.0\n[mesh]\nsize = 0.001\n",
+        "[domain]\nwidth = 1.0\nheight = 1.0\n[mesh]\nsize = 0.002\n",
     )
     .unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_fdem"))

@@ -217,6 +217,19 @@ fn validate(l: &LoadedScene) -> Result<()> {
     positive("domain.width", d.width)?;
     positive("domain.height", d.height)?;
     finite2("domain.origin", d.origin)?;
+    // Squares of lengths must stay far from overflow and underflow in the mesher's arithmetic.
+    for (field, v) in [
+        ("domain.width", d.width),
+        ("domain.height", d.height),
+        ("domain.origin", d.origin[0].abs().max(d.origin[1].abs())),
+    ] {
+        if v > MAX_LENGTH || (field != "domain.origin" && v < MIN_LENGTH) {
+            return err(
+                field,
+                format!("{v:e} m is out of range: lengths and coordinates lie within [{MIN_LENGTH:e}, {MAX_LENGTH:e}] m"),
+            );
+        }
+    }
     let inside = |p: [f64; 2]| {
         let tol = 1e-9 * d.width.max(d.height);
         p[0] >= d.origin[0] - tol
@@ -605,8 +618,12 @@ fn validate(l: &LoadedScene) -> Result<()> {
     Ok(())
 }
 
+/// Bounds of the domain's size and position, m.
+const MAX_LENGTH: f64 = 1e9;
+const MIN_LENGTH: f64 = 1e-6;
+
 /// Largest `segments` of a hole (a guard against a typing slip allocating millions of points).
-const MAX_HOLE_SEGMENTS: usize = 100_000;
+const MAX_HOLE_SEGMENTS: usize = 10_000;
 
 fn domain_sides(d: &Domain) -> [[[f64; 2]; 2]; 4] {
     let [x0, y0] = d.origin;
@@ -655,8 +672,14 @@ fn through_hole(a: [f64; 2], b: [f64; 2], h: &Hole) -> bool {
 fn check_polygon(l: &LoadedScene, field: &str, poly: &[[f64; 2]]) -> Result<()> {
     let n = poly.len();
     for p in poly {
-        if !(p[0].is_finite() && p[1].is_finite()) {
-            return Err(l.error(field, format!("must be finite, got {p:?}")));
+        if !(p[0].abs() <= 1e3 * MAX_LENGTH && p[1].abs() <= 1e3 * MAX_LENGTH) {
+            return Err(l.error(
+                field,
+                format!(
+                    "must be finite and within ±{:e} m, got {p:?}",
+                    1e3 * MAX_LENGTH
+                ),
+            ));
         }
     }
     for k in 0..n {

@@ -164,6 +164,8 @@ pub fn builtin_triangles(s: &Scene) -> f64 {
         }
     }
     for h in &d.holes {
+        // An explicit polygon: each wall segment is the side of at least one triangle.
+        n += h.segments as f64;
         // The ring's area grows as 2π(r + d): the wall length plus the same 2πd as a segment's ends.
         n += band(2.0 * std::f64::consts::PI * h.radius, 1.0, true, near);
     }
