@@ -238,6 +238,13 @@ impl SolidSolver {
             .map(|c| loaded.partition_point(|&i| (i as usize) < c * NODE_CHUNK) as u32)
             .collect();
         let inv_mass: Vec<f64> = mass.iter().map(|&m| 1.0 / m).collect();
+        let mut net_inv_mass = vec![0.0f64; model.network.n_nodes()];
+        for (i, &net) in node_net.iter().enumerate() {
+            if net != u32::MAX {
+                let m = &mut net_inv_mass[net as usize];
+                *m = m.max(inv_mass[i]);
+            }
+        }
         let serial = triangles.len() + joints.len() < SERIAL_BELOW;
         let mut s = SolidSolver {
             material,
@@ -261,7 +268,7 @@ impl SolidSolver {
             partials: vec![[0.0; 4]; n.div_ceil(NODE_CHUNK)],
             pressure: vec![0.0; model.network.n_nodes()],
             joint_net,
-            node_net,
+            net_inv_mass,
             zeta,
             joint_order,
             joint_index,

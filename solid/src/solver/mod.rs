@@ -118,8 +118,9 @@ pub struct SolidSolver {
     pressure: Vec<f64>,
     /// Network node of each joint end (v0, v1).
     joint_net: Vec<[u32; 2]>,
-    /// Network node of each (internal) FDEM node, or `u32::MAX`.
-    node_net: Vec<u32>,
+    /// Largest 1/m of the FDEM nodes at each network node (0 where none), for the coupled
+    /// critical step.
+    net_inv_mass: Vec<f64>,
     /// Element viscous damping ratio ζ at ω_max.
     zeta: f64,
     /// Internal joint k → discretisation joint id, and the inverse.
@@ -201,11 +202,11 @@ impl SolidSolver {
                 k[i]
             )));
         }
+        // Per network node rather than per FDEM node: (2k)·x rounds monotonically in x, so
+        // the maximum is the same, bit for bit, at a fraction of the cost (every sync window).
         let mut extra = 0.0f64;
-        for (i, &net) in self.node_net.iter().enumerate() {
-            if net != u32::MAX {
-                extra = extra.max(2.0 * k[net as usize] * self.inv_mass[i]);
-            }
+        for (&ki, &im) in k.iter().zip(&self.net_inv_mass) {
+            extra = extra.max(2.0 * ki * im);
         }
         let omega = (self.critical.omega_max.powi(2) + extra).sqrt();
         Ok(2.0 / omega * ((1.0 + self.zeta * self.zeta).sqrt() - self.zeta))
