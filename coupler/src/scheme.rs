@@ -158,7 +158,7 @@ impl Coupler {
         let ctx = |e: Error, who: &str| {
             let msg = e.to_string();
             let hint = if coupled && !msg.contains("Cure:") {
-                format!(" (coupled run: if the exchange is what blows up, the cure is a smaller coupling.sync_steps, fluid.scheme = \"implicit\", or implicit coupling when available)")
+                format!(" (coupled run: if the exchange is what blows up, the cure is a smaller coupling.sync_steps, fluid.scheme = \"implicit\", or coupling.scheme = \"implicit\")")
             } else {
                 String::new()
             };
@@ -167,13 +167,9 @@ impl Coupler {
                 w.index, w.t0, w.t1
             ))
         };
-        let t = Instant::now();
-        self.solid
-            .set_inputs(&self.ex)
-            .map_err(|e| ctx(e, "solid"))?;
-        self.wall.exchange_s += t.elapsed().as_secs_f64();
-        match (self.scheme, self.fluid.as_mut()) {
-            (_, None) => {
+        match (self.scheme, self.fluid.is_some()) {
+            (_, false) => {
+                self.solid_inputs(&ctx)?;
                 let t = Instant::now();
                 self.solid.advance(w).map_err(|e| ctx(e, "solid"))?;
                 self.wall.solid_s += t.elapsed().as_secs_f64();
@@ -183,51 +179,11 @@ impl Coupler {
                     .map_err(|e| ctx(e, "solid"))?;
                 self.wall.exchange_s += t.elapsed().as_secs_f64();
             }
-            (CouplingScheme::Implicit, Some(_)) => self.advance_implicit(w, &ctx)?,
-            (CouplingScheme::Jacobi, Some(fluid)) => {
-                let t = Instant::now();
-                fluid.set_inputs(&self.ex).map_err(|e| ctx(e, "fluid"))?;
-                self.wall.exchange_s += t.elapsed().as_secs_f64();
-                let solid = &mut self.solid;
-                let ((rs, ts), (rf, tf)) = std::thread::scope(|s| {
-                    let h = s.spawn(|| timed(|| fluid.advance(w)));
-                    let a = timed(|| solid.advance(w));
-                    let b = h.join().unwrap_or_else(|_| {
-                        (Err(Error::Other("the fluid thread panicked".into())), 0.0)
-                    });
-                    (a, b)
-                });
-                self.wall.solid_s += ts;
-                self.wall.fluid_s += tf;
-                rs.map_err(|e| ctx(e, "solid"))?;
-                rf.map_err(|e| ctx(e, "fluid"))?;
-                let t = Instant::now();
-                self.solid
-                    .get_outputs(&mut self.ex)
-                    .map_err(|e| ctx(e, "solid"))?;
-                fluid
-                    .get_outputs(&mut self.ex)
-                    .map_err(|e| ctx(e, "fluid"))?;
-                self.wall.exchange_s += t.elapsed().as_secs_f64();
-            }
-            (_, Some(fluid)) => {
-                let t = Instant::now();
-                self.solid.advance(w).map_err(|e| ctx(e, "solid"))?;
-                self.wall.solid_s += t.elapsed().as_secs_f64();
-                let t = Instant::now();
-                self.solid
-                    .get_outputs(&mut self.ex)
-                    .map_err(|e| ctx(e, "solid"))?;
-                fluid.set_inputs(&self.ex).map_err(|e| ctx(e, "fluid"))?;
-                self.wall.exchange_s += t.elapsed().as_secs_f64();
-                let t = Instant::now();
-                fluid.advance(w).map_err(|e| ctx(e, "fluid"))?;
-                self.wall.fluid_s += t.elapsed().as_secs_f64();
-                let t = Instant::now();
-                fluid
-                    .get_outputs(&mut self.ex)
-                    .map_err(|e| ctx(e, "fluid"))?;
-                self.wall.exchange_s += t.elapsed().as_secs_f64();
+            (CouplingScheme::Implicit, true) => self.advance_implicit(w, &ctx)?,
+            (CouplingScheme::Jacobi, true) => self.jacobi(w, &ctx)?,
+            (_, true) => {
+                self.solid_inputs(&ctx)?;
+                self.staggered(w, &ctx)?;
             }
         }
         self.window = w.index;
@@ -236,45 +192,98 @@ impl Coupler {
         self.check(w)
     }
 
+    /// Jacobi: both participants advance from the last window's values, on two threads.
+    fn jacobi(&mut self, w: &Window, ctx: &dyn Fn(Error, &str) -> Error) -> Result<()> {
+        self.solid_inputs(ctx)?;
+        let Some(fluid) = self.fluid.as_mut() else {
+            return Ok(());
+        };
+        let t = Instant::now();
+        fluid.set_inputs(&self.ex).map_err(|e| ctx(e, "fluid"))?;
+        self.wall.exchange_s += t.elapsed().as_secs_f64();
+        let solid = &mut self.solid;
+        let ((rs, ts), (rf, tf)) = std::thread::scope(|s| {
+            let h = s.spawn(|| timed(|| fluid.advance(w)));
+            let a = timed(|| solid.advance(w));
+            let b = h
+                .join()
+                .unwrap_or_else(|_| (Err(Error::Other("the fluid thread panicked".into())), 0.0));
+            (a, b)
+        });
+        self.wall.solid_s += ts;
+        self.wall.fluid_s += tf;
+        rs.map_err(|e| ctx(e, "solid"))?;
+        rf.map_err(|e| ctx(e, "fluid"))?;
+        let t = Instant::now();
+        self.solid
+            .get_outputs(&mut self.ex)
+            .map_err(|e| ctx(e, "solid"))?;
+        fluid
+            .get_outputs(&mut self.ex)
+            .map_err(|e| ctx(e, "fluid"))?;
+        self.wall.exchange_s += t.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    /// Hands the current pressure to the solid.
+    fn solid_inputs(&mut self, ctx: &dyn Fn(Error, &str) -> Error) -> Result<()> {
+        let t = Instant::now();
+        self.solid
+            .set_inputs(&self.ex)
+            .map_err(|e| ctx(e, "solid"))?;
+        self.wall.exchange_s += t.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    /// One Gauss–Seidel pass over the window: the solid (inputs already set), then the fluid
+    /// with the solid's new apertures. Leaves both outputs in the exchange.
+    fn staggered(&mut self, w: &Window, ctx: &dyn Fn(Error, &str) -> Error) -> Result<()> {
+        let Some(fluid) = self.fluid.as_mut() else {
+            return Ok(());
+        };
+        let t = Instant::now();
+        self.solid.advance(w).map_err(|e| ctx(e, "solid"))?;
+        self.wall.solid_s += t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        self.solid
+            .get_outputs(&mut self.ex)
+            .map_err(|e| ctx(e, "solid"))?;
+        fluid.set_inputs(&self.ex).map_err(|e| ctx(e, "fluid"))?;
+        self.wall.exchange_s += t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        fluid.advance(w).map_err(|e| ctx(e, "fluid"))?;
+        self.wall.fluid_s += t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        fluid
+            .get_outputs(&mut self.ex)
+            .map_err(|e| ctx(e, "fluid"))?;
+        self.wall.exchange_s += t.elapsed().as_secs_f64();
+        Ok(())
+    }
+
     /// Iterates the window to convergence: the solid with the pressure guess, then the fluid
     /// with the solid's apertures; the acceleration proposes the next guess. Each re-run starts
     /// from the window's start state (the participants' `advance` contract).
     fn advance_implicit(&mut self, w: &Window, ctx: &dyn Fn(Error, &str) -> Error) -> Result<()> {
-        let Some(fluid) = self.fluid.as_mut() else {
+        if self.fluid.is_none() {
             return Ok(());
-        };
-        let imp = &mut self.implicit;
-        imp.acc.start_window();
-        imp.iterations.clear();
+        }
+        self.implicit.acc.start_window();
+        self.implicit.iterations.clear();
         let mut p_in = self.ex.pressure.clone();
-        for it in 0..imp.max_iterations {
+        let mut last = f64::NAN;
+        for it in 0..self.implicit.max_iterations {
             let wi = Window {
                 iteration: it,
                 rerun: true,
                 ..*w
             };
             self.ex.pressure.clone_from(&p_in);
-            let t = Instant::now();
-            self.solid
-                .set_inputs(&self.ex)
-                .map_err(|e| ctx(e, "solid"))?;
-            self.wall.exchange_s += t.elapsed().as_secs_f64();
-            let t = Instant::now();
-            self.solid.advance(&wi).map_err(|e| ctx(e, "solid"))?;
-            self.wall.solid_s += t.elapsed().as_secs_f64();
-            let t = Instant::now();
-            self.solid
-                .get_outputs(&mut self.ex)
-                .map_err(|e| ctx(e, "solid"))?;
-            fluid.set_inputs(&self.ex).map_err(|e| ctx(e, "fluid"))?;
-            self.wall.exchange_s += t.elapsed().as_secs_f64();
-            let t = Instant::now();
-            fluid.advance(&wi).map_err(|e| ctx(e, "fluid"))?;
-            self.wall.fluid_s += t.elapsed().as_secs_f64();
-            fluid
-                .get_outputs(&mut self.ex)
-                .map_err(|e| ctx(e, "fluid"))?;
+            self.solid_inputs(ctx)?;
+            self.staggered(&wi, ctx)?;
             let r = residual(&p_in, &self.ex.pressure);
+            last = r;
+            let imp = &mut self.implicit;
             imp.total += 1;
             if imp.record {
                 imp.iterations.push(Iteration {
@@ -292,14 +301,14 @@ impl Coupler {
             }
             p_in = imp.acc.propose(&p_in, &self.ex.pressure);
         }
-        let last = imp.iterations.last().map(|i| i.residual);
+        let imp = &self.implicit;
         Err(Error::Other(format!(
-            "window {} (t = {:.6e} … {:.6e} s): the implicit coupling did not converge in {} iterations (relative pressure residual {}, tolerance {:e}). Cure: a smaller coupling.sync_steps, more coupling.max_iterations, or coupling.acceleration = \"iqn-ils\"",
+            "window {} (t = {:.6e} … {:.6e} s): the implicit coupling did not converge in {} iterations (relative pressure residual {:.3e}, tolerance {:e}). Cure: a smaller coupling.sync_steps, more coupling.max_iterations, or coupling.acceleration = \"iqn-ils\"",
             w.index,
             w.t0,
             w.t1,
             imp.max_iterations,
-            last.map(|r| format!("{r:.3e}")).unwrap_or_else(|| "not recorded".into()),
+            last,
             imp.tolerance
         )))
     }
@@ -317,7 +326,7 @@ impl Coupler {
     /// pressure change that grows geometrically window after window (the signature of an
     /// unstable explicit staggering).
     fn check(&mut self, w: &Window) -> Result<()> {
-        let cure = "Cure: a smaller coupling.sync_steps, fluid.scheme = \"implicit\", or (when available) coupling.scheme = \"implicit\"";
+        let cure = "Cure: a smaller coupling.sync_steps, fluid.scheme = \"implicit\", or coupling.scheme = \"implicit\"";
         let ex = &self.ex;
         // Non-finite apertures and lengths are refused by the fluid's input checks (and the
         // solid stops on non-finite positions itself); the pressure is checked here.

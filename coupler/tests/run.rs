@@ -390,3 +390,37 @@ fn implicit_coupling_converges_with_every_acceleration_to_the_same_answer() {
     let info = json(ok(&fdem(&["log", "info", log.to_str().unwrap()])));
     assert!(info.to_string().contains("/coupling/residual"), "{info:#}");
 }
+
+#[test]
+fn jacobi_runs_deterministically_and_replays() {
+    let dir = tmp("jacobi");
+    let text = std::fs::read_to_string(scene()).unwrap().replacen(
+        "scheme = \"gauss-seidel\"",
+        "scheme = \"jacobi\"",
+        1,
+    );
+    let s = dir.join("jacobi.toml");
+    std::fs::write(&s, text).unwrap();
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    for (d, threads) in [(&a, "1"), (&b, "2")] {
+        ok(&fdem(&[
+            "run",
+            s.to_str().unwrap(),
+            "--out",
+            d.to_str().unwrap(),
+            "--max-steps",
+            "1500",
+            "--threads",
+            threads,
+            "--quiet",
+            "--no-timing",
+        ]));
+    }
+    let log = a.join("coupling.mcap");
+    assert!(std::fs::read(&log).unwrap() == std::fs::read(b.join("coupling.mcap")).unwrap());
+    for who in ["solid", "fluid"] {
+        let (ok, r) = replay(&log, who, &[]);
+        assert!(ok, "{who} replay of a Jacobi log: {r:#}");
+        assert_eq!(r["scheme"], "Jacobi");
+    }
+}
