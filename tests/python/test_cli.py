@@ -59,7 +59,7 @@ def test_mesh_is_reproducible_across_processes(fdem, tmp_path):
 
 
 def test_check_rejects_a_bad_scene_clearly(fdem):
-    bad = ROOT / "scene/tests/bad/negative_young.toml"
+    bad = ROOT / "tests/bad/negative_young.toml"
     proc = fdem("check", bad, check=False)
     assert proc.returncode != 0
     lines = proc.stderr.strip().splitlines()
