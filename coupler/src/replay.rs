@@ -190,13 +190,9 @@ fn replay_window(
     };
     match role {
         Role::Solid => {
-            fill_solid(ex, prev)?;
-            // A solid-only run logs no pressure: the solid ran unloaded by fluid.
-            ex.pressure =
-                field(prev, Topic::Pressure).unwrap_or_else(|_| vec![0.0; ex.pressure.len()]);
-            let dt = p.step(ex)?.unwrap_or(0.0);
+            let dt = solid_step(p, prev, ex)?;
             w.dt = dt;
-            w.steps = ((cur.t1 - cur.t0) / dt).round().max(1.0) as u64;
+            w.steps = steps_of(cur, dt);
             let mut t = cur.t0;
             for _ in 0..w.steps {
                 t += dt;
@@ -262,12 +258,10 @@ fn replay_iteration(
     match role {
         Role::Solid => {
             if it == 0 {
-                fill_solid(ex, prev)?;
-                ex.pressure = field(prev, Topic::Pressure)?;
-                *dt = p.step(ex)?.unwrap_or(0.0);
+                *dt = solid_step(p, prev, ex)?;
             }
             w.dt = *dt;
-            w.steps = ((cur.t1 - cur.t0) / *dt).round().max(1.0) as u64;
+            w.steps = steps_of(cur, *dt);
             ex.pressure = field(cur, Topic::PressureIn)?;
         }
         Role::Fluid => fill_solid(ex, cur)?,
@@ -275,6 +269,19 @@ fn replay_iteration(
     p.set_inputs(ex)?;
     p.advance(&w)?;
     p.get_outputs(mine)
+}
+
+/// The replayed solid's step for the window after `prev`, chosen from `prev`'s arrays as in
+/// the run (the solid-only run logs no pressure: the solid ran unloaded by fluid).
+fn solid_step(p: &mut dyn Participant, prev: &LogWindow, ex: &mut Exchange) -> Result<f64> {
+    fill_solid(ex, prev)?;
+    ex.pressure = field(prev, Topic::Pressure).unwrap_or_else(|_| vec![0.0; ex.pressure.len()]);
+    Ok(p.step(ex)?.unwrap_or(0.0))
+}
+
+/// Steps of `dt` in a logged window.
+fn steps_of(w: &LogWindow, dt: f64) -> u64 {
+    ((w.t1 - w.t0) / dt).round().max(1.0) as u64
 }
 
 fn fill_solid(ex: &mut Exchange, w: &LogWindow) -> Result<()> {

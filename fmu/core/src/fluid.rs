@@ -4,7 +4,7 @@
 //! `wetted_length`. fmi3DoStep(t, h) hands the inputs over and advances the flow over
 //! [t, t + h].
 
-use crate::vars::{Causality, Dim, Kind, Var};
+use crate::vars::{var, Causality, Dim, Kind, Var};
 use crate::{Inputs, Model};
 use fdem_fluid::{FluidSolver, FluidState};
 
@@ -16,26 +16,6 @@ pub const VR_PRESSURE: u32 = 20;
 pub const VR_INJECTION_PRESSURE: u32 = 30;
 pub const VR_INJECTED_VOLUME: u32 = 31;
 pub const VR_WETTED_LENGTH: u32 = 32;
-
-const fn var(
-    name: &'static str,
-    vr: u32,
-    kind: Kind,
-    causality: Causality,
-    dim: Dim,
-    unit: Option<&'static str>,
-    description: &'static str,
-) -> Var {
-    Var {
-        name,
-        vr,
-        kind,
-        causality,
-        dim,
-        unit,
-        description,
-    }
-}
 
 static VARS: &[Var] = &[
     var(

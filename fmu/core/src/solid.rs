@@ -7,7 +7,7 @@
 //! fmi3DoStep(t, h) takes round(h / dt) steps of `dt`; h must be a whole number of steps (the
 //! coupler's window of k steps is h = k·dt, accumulated step by step).
 
-use crate::vars::{Causality, Dim, Kind, Var};
+use crate::vars::{var, Causality, Dim, Kind, Var};
 use crate::{Inputs, Model};
 use fdem_scene::scene::ContactMode;
 use fdem_scene::Network;
@@ -23,26 +23,6 @@ pub const VR_DT: u32 = 30;
 pub const VR_KINETIC_ENERGY: u32 = 31;
 pub const VR_N_BROKEN: u32 = 32;
 pub const VR_STEPS: u32 = 33;
-
-const fn var(
-    name: &'static str,
-    vr: u32,
-    kind: Kind,
-    causality: Causality,
-    dim: Dim,
-    unit: Option<&'static str>,
-    description: &'static str,
-) -> Var {
-    Var {
-        name,
-        vr,
-        kind,
-        causality,
-        dim,
-        unit,
-        description,
-    }
-}
 
 static VARS: &[Var] = &[
     var(

@@ -39,6 +39,27 @@ pub struct Var {
     pub description: &'static str,
 }
 
+/// A table entry (a `const fn`, so the models' tables stay `static`).
+pub const fn var(
+    name: &'static str,
+    vr: u32,
+    kind: Kind,
+    causality: Causality,
+    dim: Dim,
+    unit: Option<&'static str>,
+    description: &'static str,
+) -> Var {
+    Var {
+        name,
+        vr,
+        kind,
+        causality,
+        dim,
+        unit,
+        description,
+    }
+}
+
 pub const VR_TIME: u32 = 0;
 pub const VR_N_EDGES: u32 = 1;
 pub const VR_N_NODES: u32 = 2;
