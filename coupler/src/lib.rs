@@ -1,9 +1,11 @@
 //! fdem-coupler: coupling schemes, participants, the coupling log, and the `fdem` CLI.
 
 pub mod accelerate;
+pub mod backend;
 pub mod cases;
 pub mod cli;
 pub mod external;
+pub mod fmu;
 pub mod inprocess;
 pub mod log;
 pub mod participant;

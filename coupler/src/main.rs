@@ -80,6 +80,12 @@ struct RunArgs {
     /// Run the fluid as an external process (a shell command speaking docs/external.md).
     #[arg(long, value_name = "CMD")]
     fluid_exec: Option<String>,
+    /// Run the solid as an FMI 3.0 co-simulation FMU (.fmu or unpacked folder; `fdem fmu`).
+    #[arg(long, value_name = "FMU")]
+    solid_fmu: Option<PathBuf>,
+    /// Run the fluid as an FMI 3.0 co-simulation FMU (.fmu or unpacked folder).
+    #[arg(long, value_name = "FMU")]
+    fluid_fmu: Option<PathBuf>,
     /// Solver threads (0 = all cores).
     #[arg(long, default_value_t = 0)]
     threads: usize,
@@ -107,6 +113,9 @@ struct ReplayArgs {
     /// Run the participant as an external process (docs/external.md).
     #[arg(long, value_name = "CMD")]
     exec: Option<String>,
+    /// Run the participant as an FMI 3.0 co-simulation FMU.
+    #[arg(long, value_name = "FMU")]
+    fmu: Option<PathBuf>,
     /// Relative tolerance (0 = outputs must be bit-identical).
     #[arg(long, default_value_t = 0.0)]
     tol: f64,
@@ -177,29 +186,8 @@ fn main() -> ExitCode {
             c.json,
             &c.opts,
         ),
-        Command::Run(a) => cli::run(&fdem_coupler::run::RunOptions {
-            scene: a.scene,
-            out: a.out,
-            max_steps: a.max_steps,
-            threads: a.threads,
-            quiet: a.quiet,
-            no_log: a.no_log,
-            no_timing: a.no_timing,
-            output_every: a.output_every,
-            fluid_exec: a.fluid_exec,
-            sync_steps: a.sync_steps,
-        }),
-        Command::Replay(a) => cli::replay(&fdem_coupler::replay::ReplayOptions {
-            log: a.log,
-            role: match a.participant {
-                ReplayRole::Solid => fdem_coupler::participant::Role::Solid,
-                ReplayRole::Fluid => fdem_coupler::participant::Role::Fluid,
-            },
-            scene: a.scene,
-            exec: a.exec,
-            tol: a.tol,
-            threads: a.threads,
-        }),
+        Command::Run(a) => run(a),
+        Command::Replay(a) => replay(a),
         Command::Log { command } => match command {
             LogCommand::Info { log } => cli::log_info(&log),
             LogCommand::Doctor { log } => cli::log_doctor(&log),
@@ -213,4 +201,38 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+fn run(a: RunArgs) -> fdem_scene::Result<ExitCode> {
+    use fdem_coupler::backend::Backend;
+    use fdem_coupler::participant::Role;
+    cli::run(&fdem_coupler::run::RunOptions {
+        scene: a.scene,
+        out: a.out,
+        max_steps: a.max_steps,
+        threads: a.threads,
+        quiet: a.quiet,
+        no_log: a.no_log,
+        no_timing: a.no_timing,
+        output_every: a.output_every,
+        solid: Backend::from_options(None, a.solid_fmu, Role::Solid)?,
+        fluid: Backend::from_options(a.fluid_exec, a.fluid_fmu, Role::Fluid)?,
+        sync_steps: a.sync_steps,
+    })
+}
+
+fn replay(a: ReplayArgs) -> fdem_scene::Result<ExitCode> {
+    use fdem_coupler::participant::Role;
+    let role = match a.participant {
+        ReplayRole::Solid => Role::Solid,
+        ReplayRole::Fluid => Role::Fluid,
+    };
+    cli::replay(&fdem_coupler::replay::ReplayOptions {
+        log: a.log,
+        role,
+        scene: a.scene,
+        backend: fdem_coupler::backend::Backend::from_options(a.exec, a.fmu, role)?,
+        tol: a.tol,
+        threads: a.threads,
+    })
 }

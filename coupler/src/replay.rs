@@ -7,7 +7,6 @@
 //! steps (they depend only on its inputs), and the replay checks that its window ends at the
 //! logged time bit for bit.
 
-use crate::inprocess::{FluidParticipant, SolidParticipant};
 use crate::log::{LogReader, Topic, Window as LogWindow};
 use crate::participant::{Exchange, Participant, Role, Window};
 use fdem_scene::scene::CouplingScheme;
@@ -22,8 +21,8 @@ pub struct ReplayOptions {
     pub role: Role,
     /// Scene to build the participant from (default: the scene path recorded in the log).
     pub scene: Option<PathBuf>,
-    /// Run the participant as an external process instead of in-process.
-    pub exec: Option<String>,
+    /// In-process (default), an external process or an FMU.
+    pub backend: crate::backend::Backend,
     /// Tolerance on |replayed − logged| / max(|logged|, tiny) (0 = bit-identical).
     pub tol: f64,
     pub threads: usize,
@@ -305,27 +304,20 @@ fn field(w: &LogWindow, topic: Topic) -> Result<Vec<f64>> {
 }
 
 fn participant(opts: &ReplayOptions, model: &Model, scene: &Path) -> Result<Box<dyn Participant>> {
-    if let Some(cmd) = &opts.exec {
-        let dir = std::env::temp_dir().join(format!("fdem-replay-{}", std::process::id()));
+    // External processes read the network from a file.
+    let dir = std::env::temp_dir().join(format!("fdem-replay-{}", std::process::id()));
+    let net = dir.join("network.json");
+    if matches!(opts.backend, crate::backend::Backend::Exec(_)) {
         std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
-        let net = dir.join("network.json");
         let text = serde_json::to_string(&model.network.to_json())
             .map_err(|e| Error::Other(e.to_string()))?;
         std::fs::write(&net, text).map_err(|e| Error::io(&net, e))?;
-        let scene = std::fs::canonicalize(scene).map_err(|e| Error::io(scene, e))?;
-        return Ok(Box::new(crate::external::ExternalParticipant::spawn(
-            cmd,
-            opts.role,
-            &scene,
-            &net,
-            model.network.n_nodes(),
-            model.network.n_edges(),
-        )?));
     }
-    Ok(match opts.role {
-        Role::Solid => Box::new(SolidParticipant::new(model, opts.threads)?),
-        Role::Fluid => Box::new(FluidParticipant::new(model)?),
-    })
+    let files = crate::backend::Files {
+        scene,
+        network: &net,
+    };
+    crate::backend::participant(opts.role, &opts.backend, model, &files, opts.threads)
 }
 
 fn check_sizes(log: &Path, w: &LogWindow, model: &Model) -> Result<()> {

@@ -2,17 +2,17 @@
 //! sync windows, writes VTU/PVD fields and PNG snapshots at the output times, the coupling log
 //! (MCAP, DESIGN §9) and `summary.json`.
 
-use crate::inprocess::{FluidParticipant, SolidParticipant};
+use crate::backend::{participant, Backend, Files};
 use crate::log::{
     Diagnostics as LogDiagnostics, Event, EventKind, LogWriter, Residual, Timing, Topic,
     WriterOptions,
 };
-use crate::participant::{Exchange, Participant, Window};
+use crate::participant::{Exchange, Role, Window};
 use crate::scheme::Coupler;
 use crate::tips::{fracture_tips, snapshot_png};
 use fdem_scene::scene::CouplingScheme;
 use fdem_scene::{Error, Model, Result};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 /// What `fdem run` was asked to do.
@@ -33,8 +33,9 @@ pub struct RunOptions {
     pub no_timing: bool,
     /// Field output every N solid steps (overrides `[output] interval`).
     pub output_every: Option<u64>,
-    /// Run the fluid as an external process speaking the protocol of `docs/external.md`.
-    pub fluid_exec: Option<String>,
+    /// The implementations of the two sides (in-process, external process, FMU).
+    pub solid: Backend,
+    pub fluid: Backend,
     /// Overrides `[coupling] sync_steps`.
     pub sync_steps: Option<u64>,
 }
@@ -85,40 +86,26 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary> {
     let network_path = out.join("network.json");
     std::fs::write(&network_path, &network_json).map_err(|e| Error::io(&network_path, e))?;
 
-    let solid = SolidParticipant::new(&model, opts.threads)?;
-    for w in &solid.solver.warnings {
-        eprintln!("fdem: warning: {w}");
-    }
-    let fluid: Option<Box<dyn Participant>> = match (&scene.fluid, &opts.fluid_exec) {
-        (None, Some(_)) => {
+    let files = Files {
+        scene: &opts.scene,
+        network: &network_path,
+    };
+    let solid = participant(Role::Solid, &opts.solid, &model, &files, opts.threads)?;
+    let fluid = match (&scene.fluid, &opts.fluid) {
+        (None, Backend::InProcess) => None,
+        (None, _) => {
             return Err(model.scene.error(
                 "fluid",
-                "--fluid-exec needs a [fluid] section (the network and its boundary conditions come from it)",
+                "--fluid-exec / --fluid-fmu need a [fluid] section (the network and its boundary conditions come from it)",
             ))
         }
-        (None, None) => None,
-        (Some(_), None) => Some(Box::new(FluidParticipant::new(&model)?)),
-        (Some(_), Some(cmd)) => Some(Box::new(crate::external::ExternalParticipant::spawn(
-            cmd,
-            crate::participant::Role::Fluid,
-            &absolute(&opts.scene)?,
-            &absolute(&network_path)?,
-            model.network.n_nodes(),
-            model.network.n_edges(),
-        )?)),
+        (Some(_), b) => Some(participant(Role::Fluid, b, &model, &files, opts.threads)?),
     };
     let coupling = &scene.coupling;
     let sync_steps = opts.sync_steps.unwrap_or(coupling.sync_steps);
     let kw = scene.fluid.as_ref().map(|f| f.bulk_modulus).unwrap_or(0.0);
     let sizes = (model.network.n_edges(), model.network.n_nodes());
-    let mut c = Coupler::new(
-        Box::new(solid),
-        fluid,
-        coupling.scheme,
-        sync_steps,
-        sizes,
-        kw,
-    )?;
+    let mut c = Coupler::new(solid, fluid, coupling.scheme, sync_steps, sizes, kw)?;
     c.implicit = crate::scheme::Implicit::from_scene(coupling);
     c.implicit.record = !opts.no_log;
 
@@ -147,10 +134,15 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary> {
             ("sync_steps".to_string(), sync_steps.to_string()),
             ("n_nodes".to_string(), sizes.1.to_string()),
             ("n_edges".to_string(), sizes.0.to_string()),
-            // Without the thread count: results (and so logs) do not depend on it.
+            // Without the thread count and the participants' labels: results (and so logs)
+            // depend on neither (an FMU or a process gives the in-process run's log).
             ("settings".to_string(), {
                 let mut s = settings.clone();
-                s.as_object_mut().map(|o| o.remove("threads"));
+                if let Some(o) = s.as_object_mut() {
+                    for k in ["threads", "solid", "fluid"] {
+                        o.remove(k);
+                    }
+                }
                 s.to_string()
             }),
         ];
@@ -418,10 +410,6 @@ fn progress(quiet: bool, by_time: bool, steps: u64) -> indicatif::ProgressBar {
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     bar
-}
-
-fn absolute(p: &Path) -> Result<PathBuf> {
-    std::fs::canonicalize(p).map_err(|e| Error::io(p, e))
 }
 
 impl Window {

@@ -19,3 +19,11 @@ def fdem():
         return proc
 
     return run
+
+
+@pytest.fixture(scope="session")
+def small_fmus(tmp_path_factory, fdem):
+    """solid.fmu and fluid.fmu of scenes/coupled_small.toml (`fdem fmu`), in a temp folder."""
+    out = tmp_path_factory.mktemp("small_fmus")
+    fdem("fmu", ROOT / "scenes" / "coupled_small.toml", "--out", out)
+    return out

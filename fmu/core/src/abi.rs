@@ -576,7 +576,10 @@ impl Value for f64 {
         if let Some(i) = v.iter().position(|x| !x.is_finite()) {
             return Err(format!("element {i} = {} is not finite", v[i]));
         }
-        inputs.f64.insert(vr, v.to_vec());
+        // Reuse the buffer: inputs of 10⁵ edges are set every window.
+        let slot = inputs.f64.entry(vr).or_default();
+        slot.clear();
+        slot.extend_from_slice(v);
         Ok(())
     }
     fn get_model<M: Model>(
@@ -611,7 +614,9 @@ impl Value for bool {
         inputs.bool(vr)
     }
     fn set_input(inputs: &mut Inputs, vr: u32, v: &[Self]) -> Result<(), String> {
-        inputs.bool.insert(vr, v.to_vec());
+        let slot = inputs.bool.entry(vr).or_default();
+        slot.clear();
+        slot.extend_from_slice(v);
         Ok(())
     }
     fn get_model<M: Model>(

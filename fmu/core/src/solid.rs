@@ -3,6 +3,9 @@
 //! `edge_length` (0 on intact joints), `broken` (n_edges), `dt` (the step the solid will take
 //! in the next doStep, from the same rule as the in-process participant:
 //! [`fdem_solid::coupled_step::StepRule`]), `kinetic_energy`, `n_broken`, `steps`.
+//! Optional input `dt_in` (s, default 0): a master that fixes the step of a window (implicit
+//! coupling re-runs a window with other pressures, which may change `dt`) sets it; 0 means
+//! the rule's `dt`. It must not exceed the solid's critical step (refused otherwise).
 //!
 //! fmi3DoStep(t, h) takes round(h / dt) steps of `dt`; h must be a whole number of steps (the
 //! coupler's window of k steps is h = k·dt, accumulated step by step).
@@ -15,6 +18,7 @@ use fdem_solid::coupled_step::{ExchangeView, StepRule};
 use fdem_solid::{Apertures, Snapshot, SolidSolver};
 
 pub const VR_PRESSURE: u32 = 10;
+pub const VR_DT_IN: u32 = 11;
 pub const VR_APERTURE_START: u32 = 20;
 pub const VR_APERTURE_END: u32 = 21;
 pub const VR_EDGE_LENGTH: u32 = 22;
@@ -33,6 +37,15 @@ static VARS: &[Var] = &[
         Dim::Nodes,
         Some("Pa"),
         "Fluid pressure at each hydraulic node (gauge)",
+    ),
+    var(
+        "dt_in",
+        VR_DT_IN,
+        Kind::Float64,
+        Causality::Input,
+        Dim::Scalar,
+        Some("s"),
+        "Solid step for the next doStep; 0 = the output dt (the coupled critical step rule)",
     ),
     var(
         "aperture_start",
@@ -180,7 +193,11 @@ impl Model for SolidModel {
     }
 
     fn do_step(&mut self, inputs: &Inputs, _t: f64, h: f64) -> Result<(), String> {
-        let dt = self.step(inputs)?;
+        let dt = match inputs.f64(VR_DT_IN).first().copied().unwrap_or(0.0) {
+            d if d > 0.0 => d,
+            d if d == 0.0 => self.step(inputs)?,
+            d => return Err(format!("dt_in = {d:e} s: must be ≥ 0 (0 = the rule's dt)")),
+        };
         let n = (h / dt).round();
         if !(n >= 1.0 && (n * dt - h).abs() <= 1e-6 * h) {
             return Err(format!(
