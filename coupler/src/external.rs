@@ -417,14 +417,18 @@ impl ExternalParticipant {
         Ok(answer)
     }
 
-    fn read_diagnostics(&mut self, answer: &Message) -> Result<()> {
+    /// Diagnostics of an `advance` answer (absent = unknown) or of a `get` answer (absent =
+    /// unchanged; lets a model report those of its initial state, window 0).
+    fn read_diagnostics(&mut self, answer: &Message, cmd: &str) -> Result<()> {
         let Some(d) = answer.header.get("diagnostics") else {
-            self.diagnostics = Diagnostics::default();
+            if cmd == "advance" {
+                self.diagnostics = Diagnostics::default();
+            }
             return Ok(());
         };
         let Some(d) = d.as_object() else {
             return Err(self.fail(
-                "advance",
+                cmd,
                 format!("`diagnostics` = {d}: must be an object of numbers"),
             ));
         };
@@ -443,7 +447,7 @@ impl ExternalParticipant {
                 self.diagnostics = p;
                 Ok(())
             }
-            Err(e) => Err(self.fail("advance", format!("diagnostics: {e}"))),
+            Err(e) => Err(self.fail(cmd, format!("diagnostics: {e}"))),
         }
     }
 }
@@ -554,17 +558,19 @@ impl Participant for ExternalParticipant {
             .with("steps", w.steps)
             .with_f64("dt", w.dt);
         let answer = self.call("advance", msg)?;
-        self.read_diagnostics(&answer)
+        self.read_diagnostics(&answer, "advance")
     }
 
     fn get_outputs(&mut self, exchange: &mut Exchange) -> Result<()> {
         match self.role {
             Role::Fluid => {
                 let mut a = self.get(&ex::FLUID_OUTPUTS)?;
+                self.read_diagnostics(&a, "get")?;
                 exchange.pressure = std::mem::take(&mut a.arrays[0].values);
             }
             Role::Solid => {
                 let mut a = self.get(&ex::SOLID_OUTPUTS)?;
+                self.read_diagnostics(&a, "get")?;
                 let broken = match ex::f64_to_bools(ex::BROKEN, &a.arrays[3].values) {
                     Ok(b) => b,
                     Err(e) => return Err(self.fail("get", e)),

@@ -225,8 +225,9 @@ fn external_fluid_process_reproduces_the_in_process_run() {
     run(&b, &["--max-steps", "600", "--fluid-exec", &cmd]);
     let la = std::fs::read(a.join("coupling.mcap")).unwrap();
     let lb = std::fs::read(b.join("coupling.mcap")).unwrap();
-    // The logs differ only in the settings metadata (which names the fluid); every window's
-    // arrays must be identical.
+    // The log is the record of the exchange: the same exchange gives the same bytes (the
+    // participants' labels are in summary.json only); every window's arrays are identical.
+    assert!(la == lb, "the logs differ");
     let wa = fdem_coupler::log::LogReader::open(&a.join("coupling.mcap"))
         .unwrap()
         .windows();

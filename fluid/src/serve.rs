@@ -138,15 +138,11 @@ fn handle(
                 }
             }
             s.solver.advance(t0, t1).map_err(|e| e.to_string())?;
-            let mut d = serde_json::Map::new();
-            ex::put_f64(&mut d, "injection_pressure", s.solver.injection_pressure());
-            ex::put_f64(&mut d, "injected_volume", s.solver.injected_volume());
-            ex::put_f64(&mut d, "wetted_length", s.solver.wetted_length());
-            Ok(Message::ok().with("diagnostics", d))
+            Ok(Message::ok().with("diagnostics", diagnostics(&s.solver)))
         }
         "get" => {
             let names = names_of(msg)?;
-            let mut reply = Message::ok();
+            let mut reply = Message::ok().with("diagnostics", diagnostics(&s.solver));
             for n in names {
                 if n != ex::PRESSURE {
                     return Err(format!(
@@ -236,4 +232,13 @@ fn init(msg: &Message, opts: &ServeOptions) -> std::result::Result<Session, Stri
         solver,
         checkpoint: None,
     })
+}
+
+/// The fluid's scalar diagnostics (sent with `advance` and `get` answers).
+fn diagnostics(solver: &FluidSolver) -> serde_json::Map<String, serde_json::Value> {
+    let mut d = serde_json::Map::new();
+    ex::put_f64(&mut d, "injection_pressure", solver.injection_pressure());
+    ex::put_f64(&mut d, "injected_volume", solver.injected_volume());
+    ex::put_f64(&mut d, "wetted_length", solver.wetted_length());
+    d
 }
