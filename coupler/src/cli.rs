@@ -131,7 +131,7 @@ pub fn network(scene: &Path, out: &Path) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// `fdem fmu`: solid.fmu and fluid.fmu with the scene in their resources. The FMU libraries
+/// `fdem fmu`: solid.fmu, fluid.fmu and lumped.fmu with the scene in their resources. The FMU libraries
 /// (`libsolid.so`, `libfluid.so`) are looked up beside the fdem executable.
 pub fn fmu(scene: &Path, out: &Path) -> Result<ExitCode> {
     let exe = std::env::current_exe().map_err(|e| fdem_scene::Error::Other(e.to_string()))?;

@@ -38,7 +38,7 @@ enum Command {
     },
     /// Validate a scene and its mesh without running anything.
     Check { scene: PathBuf },
-    /// Build solid.fmu and fluid.fmu (FMI 3.0 co-simulation) with the scene embedded.
+    /// Build solid.fmu, fluid.fmu and lumped.fmu (FMI 3.0 co-simulation) with the scene embedded.
     Fmu {
         scene: PathBuf,
         /// Output directory.

@@ -405,7 +405,8 @@ pub fn enter_initialization_mode<M: Model>(instance: fmi3Instance, start: f64) -
         }
         inst.time = start;
         inst.state = Lifecycle::Initialization;
-        inst.reset_inputs();
+        // Inputs set while Instantiated (their start values, FMI 3.0 §3.2.4) are kept; they
+        // were sized when the structural parameters last changed.
         match inst.ensure_model() {
             Ok(()) => OK,
             Err(e) => {
@@ -776,7 +777,12 @@ pub fn set<M: Model, T: Value>(
                 Causality::StructuralParameter => {
                     &[Lifecycle::Instantiated, Lifecycle::Configuration]
                 }
-                Causality::Input => &[Lifecycle::Initialization, Lifecycle::Step],
+                // Inputs have start values, which a master may set before initialisation.
+                Causality::Input => &[
+                    Lifecycle::Instantiated,
+                    Lifecycle::Initialization,
+                    Lifecycle::Step,
+                ],
                 _ => {
                     return inst.error(format!(
                         "{call}: {} is {:?} and cannot be set",

@@ -17,7 +17,8 @@ pub const VR_INJECTION_PRESSURE: u32 = 30;
 pub const VR_INJECTED_VOLUME: u32 = 31;
 pub const VR_WETTED_LENGTH: u32 = 32;
 
-static VARS: &[Var] = &[
+/// The fluid side of DESIGN §7 (shared with the lumped model, [`crate::lumped`]).
+pub(crate) static VARS: &[Var] = &[
     var(
         "aperture_start",
         VR_APERTURE_START,

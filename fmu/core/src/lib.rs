@@ -11,6 +11,7 @@ pub mod abi;
 mod exports;
 pub mod fluid;
 pub mod header_check;
+pub mod lumped;
 pub mod package;
 pub mod solid;
 pub mod types;

@@ -139,14 +139,18 @@ fn build_one<M: Model>(model: &fdem_scene::Model, lib_dir: &Path, out: &Path) ->
     Ok(path)
 }
 
-/// `fdem fmu SCENE --out DIR`: `solid.fmu` and (when the scene has `[fluid]`) `fluid.fmu`.
-/// `lib_dir` holds `libsolid.so` and `libfluid.so` (the folder of the fdem executable).
+/// `fdem fmu SCENE --out DIR`: `solid.fmu` and, when the scene has `[fluid]`, `fluid.fmu` (the
+/// network model) and `lumped.fmu` (the uniform-pressure model). `lib_dir` holds `libsolid.so`,
+/// `libfluid.so` and `liblumped.so` (the folder of the fdem executable).
 pub fn build_fmus(scene: &Path, out: &Path, lib_dir: &Path) -> Result<Vec<PathBuf>> {
     let model = fdem_scene::Model::load(scene)?;
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let mut built = vec![build_one::<crate::solid::SolidModel>(&model, lib_dir, out)?];
     if model.scene.scene.fluid.is_some() {
         built.push(build_one::<crate::fluid::FluidModel>(&model, lib_dir, out)?);
+        built.push(build_one::<crate::lumped::LumpedModel>(
+            &model, lib_dir, out,
+        )?);
     }
     Ok(built)
 }
