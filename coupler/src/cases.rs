@@ -16,5 +16,6 @@ pub fn bench() -> Vec<Case> {
     cases.extend(fdem_fluid::bench_cases());
     cases.extend(fdem_solid::bench_cases());
     cases.extend(fdem_contact::bench_cases());
+    cases.extend(crate::bench::cases());
     cases
 }

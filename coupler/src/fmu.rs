@@ -45,8 +45,10 @@ pub struct FmuParticipant {
     inst: Instance,
     refs: Refs,
     /// The inputs last set, re-applied after a state restore (an FMU state holds the inputs
-    /// it was saved with).
-    inputs: Exchange,
+    /// it was saved with); kept only once a state was saved (implicit coupling).
+    inputs: Option<Box<Exchange>>,
+    /// (n_edges, n_nodes) of the network.
+    sizes: (usize, usize),
     dt: f64,
     /// The window whose start state is saved in the instance.
     saved: Option<u64>,
@@ -143,7 +145,8 @@ impl FmuParticipant {
             role,
             inst,
             refs,
-            inputs: Exchange::sized(sizes.0, sizes.1),
+            inputs: None,
+            sizes,
             dt: 0.0,
             saved: None,
             diag: Diagnostics::default(),
@@ -156,18 +159,17 @@ impl FmuParticipant {
         Error::Other(format!("{} FMU: {e}", self.role.name()))
     }
 
-    /// Hands the stored inputs to the instance.
-    fn push_inputs(&mut self) -> Result<()> {
+    /// Hands the inputs of this side from `ex` to the instance.
+    fn push_inputs(&mut self, ex: &Exchange) -> Result<()> {
         let r = match self.role {
             Role::Solid => {
-                let mut r = self.inst.set_f64(self.refs.pressure, &self.inputs.pressure);
+                let mut r = self.inst.set_f64(self.refs.pressure, &ex.pressure);
                 if let (Ok(()), Some(v)) = (&r, self.refs.dt_in) {
                     r = self.inst.set_f64(v, &[self.dt]);
                 }
                 r
             }
             Role::Fluid => {
-                let ex = &self.inputs;
                 let arrays = [&ex.aperture_start, &ex.aperture_end, &ex.edge_length];
                 let mut r = Ok(());
                 for (v, a) in self.refs.edge_f64.iter().zip(arrays) {
@@ -177,6 +179,29 @@ impl FmuParticipant {
             }
         };
         r.map_err(|e| self.err(e))
+    }
+
+    /// The inputs in force, read back from the instance (FMI 3.0 allows getting inputs).
+    fn current_inputs(&mut self) -> Result<Exchange> {
+        let mut ex = Exchange::default();
+        let r = match self.role {
+            Role::Solid => {
+                ex.pressure = vec![0.0; self.sizes.1];
+                self.inst.get_f64(self.refs.pressure, &mut ex.pressure)
+            }
+            Role::Fluid => {
+                let n = self.sizes.0;
+                ex = Exchange::sized(n, 0);
+                let [a, b, l] = self.refs.edge_f64;
+                self.inst
+                    .get_f64(a, &mut ex.aperture_start)
+                    .and_then(|_| self.inst.get_f64(b, &mut ex.aperture_end))
+                    .and_then(|_| self.inst.get_f64(l, &mut ex.edge_length))
+                    .and_then(|_| self.inst.get_bool(self.refs.broken, &mut ex.broken))
+            }
+        };
+        r.map_err(|e| self.err(e))?;
+        Ok(ex)
     }
 
     fn read_scalars(&mut self) -> Result<()> {
@@ -220,9 +245,8 @@ impl Participant for FmuParticipant {
         let Some(vr) = self.refs.dt else {
             return Ok(None);
         };
-        self.inputs.pressure.clone_from(&ex.pressure);
         self.dt = 0.0;
-        self.push_inputs()?;
+        self.push_inputs(ex)?;
         let mut dt = [0.0f64];
         self.inst.get_f64(vr, &mut dt).map_err(|e| self.err(e))?;
         if !(dt[0] > 0.0 && dt[0].is_finite()) {
@@ -233,16 +257,18 @@ impl Participant for FmuParticipant {
     }
 
     fn set_inputs(&mut self, ex: &Exchange) -> Result<()> {
-        match self.role {
-            Role::Solid => self.inputs.pressure.clone_from(&ex.pressure),
-            Role::Fluid => {
-                self.inputs.aperture_start.clone_from(&ex.aperture_start);
-                self.inputs.aperture_end.clone_from(&ex.aperture_end);
-                self.inputs.edge_length.clone_from(&ex.edge_length);
-                self.inputs.broken.clone_from(&ex.broken);
+        if let Some(kept) = self.inputs.as_mut() {
+            match self.role {
+                Role::Solid => kept.pressure.clone_from(&ex.pressure),
+                Role::Fluid => {
+                    kept.aperture_start.clone_from(&ex.aperture_start);
+                    kept.aperture_end.clone_from(&ex.aperture_end);
+                    kept.edge_length.clone_from(&ex.edge_length);
+                    kept.broken.clone_from(&ex.broken);
+                }
             }
         }
-        self.push_inputs()
+        self.push_inputs(ex)
     }
 
     fn advance(&mut self, w: &Window) -> Result<()> {
@@ -250,6 +276,10 @@ impl Participant for FmuParticipant {
             if w.rerun {
                 self.inst.save_state().map_err(|e| self.err(e))?;
                 self.saved = Some(w.index);
+                if self.inputs.is_none() {
+                    // This window's inputs are in force: the next re-run needs them.
+                    self.inputs = Some(Box::new(self.current_inputs()?));
+                }
             }
         } else {
             if self.saved != Some(w.index) {
@@ -259,7 +289,10 @@ impl Participant for FmuParticipant {
                 )));
             }
             self.inst.restore_state().map_err(|e| self.err(e))?;
-            self.push_inputs()?;
+            let kept = self.inputs.take().ok_or_else(|| self.err("no inputs kept".into()))?;
+            let r = self.push_inputs(&kept);
+            self.inputs = Some(kept);
+            r?;
         }
         self.inst
             .do_step(w.t0, w.t1 - w.t0)

@@ -2,6 +2,7 @@
 
 pub mod accelerate;
 pub mod backend;
+pub mod bench;
 pub mod cases;
 pub mod cli;
 pub mod external;
