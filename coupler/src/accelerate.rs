@@ -181,13 +181,17 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// Relative residual |H(p) − p| / |H(p)| (0 when both vanish).
+/// Relative residual |H(p) − p| / max(|H(p)|, |p|) (0 when both vanish). The larger norm
+/// keeps it finite (≤ 1 for p, H ≥ 0) when the fluid answers a guess with no pressure at all —
+/// a fracture opened by the guess beyond what the fluid fills.
 pub fn residual(p: &[f64], h: &[f64]) -> f64 {
-    let (mut num, mut den) = (0.0, 0.0);
+    let (mut num, mut hh, mut pp) = (0.0, 0.0, 0.0);
     for (a, b) in h.iter().zip(p) {
         num += (a - b) * (a - b);
-        den += a * a;
+        hh += a * a;
+        pp += b * b;
     }
+    let den: f64 = hh.max(pp);
     if num == 0.0 {
         0.0
     } else {

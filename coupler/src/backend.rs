@@ -72,7 +72,14 @@ pub fn participant(
             sizes.1,
             sizes.0,
         )?),
-        Backend::Fmu(path) => Box::new(FmuParticipant::open(path, role, files.scene, sizes)?),
+        Backend::Fmu(path) => {
+            if threads > 0 && std::env::var_os("RAYON_NUM_THREADS").is_none() {
+                // An FMU has no thread-count parameter in FMI; ours run rayon's global pool,
+                // which reads this variable when the FMU first computes (after this).
+                std::env::set_var("RAYON_NUM_THREADS", threads.to_string());
+            }
+            Box::new(FmuParticipant::open(path, role, files.scene, sizes)?)
+        }
     })
 }
 

@@ -289,7 +289,10 @@ impl Participant for FmuParticipant {
                 )));
             }
             self.inst.restore_state().map_err(|e| self.err(e))?;
-            let kept = self.inputs.take().ok_or_else(|| self.err("no inputs kept".into()))?;
+            let kept = self
+                .inputs
+                .take()
+                .ok_or_else(|| self.err("no inputs kept".into()))?;
             let r = self.push_inputs(&kept);
             self.inputs = Some(kept);
             r?;

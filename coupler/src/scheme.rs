@@ -49,7 +49,7 @@ pub struct Coupler {
 }
 
 /// The implicit scheme: iterate a window until the relative pressure residual
-/// |H(P) − P| / |H(P)| is below `tolerance` (DESIGN §7, `accelerate.rs`).
+/// |H(P) − P| / max(|H(P)|, |P|) is below `tolerance` (DESIGN §7, `accelerate.rs`).
 pub struct Implicit {
     pub acc: Accelerator,
     pub max_iterations: u32,
