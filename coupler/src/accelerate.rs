@@ -10,7 +10,9 @@
 //!   are (nearly) linearly dependent are filtered out of the QR (|R_ii| < ε |R|), which keeps
 //!   the least-squares problem well conditioned when windows are reused.
 //!
-//! Every proposal is bounded to P ≥ 0 (gauge pressure of a fluid that cannot pull).
+//! Every proposal is bounded to 0 ≤ P ≤ 2 max H (gauge pressure of a fluid that cannot pull,
+//! and at most twice the largest pressure the fluid answered with in this window: a guess
+//! extrapolated far above every physical response over-opens and breaks the solid).
 
 use fdem_scene::scene::Acceleration;
 
@@ -31,6 +33,8 @@ pub struct Accelerator {
     w: Vec<Vec<f64>>,
     /// Columns kept from past windows (newest window first).
     past: Vec<(Vec<Vec<f64>>, Vec<Vec<f64>>)>,
+    /// Twice the largest pressure the fluid answered with in this window, Pa.
+    cap: f64,
 }
 
 impl Accelerator {
@@ -45,6 +49,7 @@ impl Accelerator {
             v: vec![],
             w: vec![],
             past: vec![],
+            cap: 0.0,
         }
     }
 
@@ -61,6 +66,7 @@ impl Accelerator {
         self.last_r = None;
         self.last_h = None;
         self.omega = self.omega0;
+        self.cap = 0.0;
     }
 
     /// The next input given the current input `p` and output `h` = H(p).
@@ -102,9 +108,20 @@ impl Accelerator {
                 }
             }
         };
+        self.cap = h.iter().fold(self.cap, |m, &x| m.max(2.0 * x));
+        let cap = self.cap;
+        let mut next: Vec<f64> = next.into_iter().map(|x| x.clamp(0.0, cap)).collect();
+        if next == p && r.iter().any(|&x| x != 0.0) {
+            // The bounds (or a quasi-Newton step from stale columns) gave back the same guess:
+            // it would repeat forever. Relax towards the output instead.
+            next = relax(p, &r, self.omega0)
+                .into_iter()
+                .map(|x| x.clamp(0.0, cap))
+                .collect();
+        }
         self.last_r = Some(r);
         self.last_h = Some(h.to_vec());
-        next.into_iter().map(|x| x.max(0.0)).collect()
+        next
     }
 
     /// (V column, W column) pairs: this window's newest first, then past windows'.

@@ -5,7 +5,8 @@
 //! Solid FMU: input `pressure` (n_nodes), outputs `aperture_start`, `aperture_end`,
 //! `edge_length` (Float64, n_edges), `broken` (Boolean, n_edges), `dt` (s); optional input
 //! `dt_in` (the window's step, so that implicit re-runs keep it), optional outputs
-//! `kinetic_energy`, `n_broken`. Fluid FMU: the apertures, lengths and broken flags in,
+//! `kinetic_energy`, `n_broken`; optional input `keep_broken` (set for implicit coupling:
+//! joints broken in one iteration of a window stay broken in its re-runs). Fluid FMU: the apertures, lengths and broken flags in,
 //! `pressure` out; optional `injection_pressure`, `injected_volume`, `wetted_length`.
 //! An FMU with a String parameter `scene` is given the run's scene file, so both sides see the
 //! same scene whatever the FMU embeds. Implicit coupling saves and restores the FMU state
@@ -26,6 +27,7 @@ struct Refs {
     pressure: u32,
     dt: Option<u32>,
     dt_in: Option<u32>,
+    keep_broken: Option<u32>,
     scalars: Vec<(Scalar, u32)>,
 }
 
@@ -112,6 +114,7 @@ impl FmuParticipant {
                 Role::Fluid => None,
             },
             dt_in: opt("dt_in", "Float64", "input"),
+            keep_broken: opt("keep_broken", "Boolean", "input"),
             scalars,
         };
         let scene_param = opt("scene", "String", "parameter");
@@ -274,6 +277,10 @@ impl Participant for FmuParticipant {
     fn advance(&mut self, w: &Window) -> Result<()> {
         if w.iteration == 0 {
             if w.rerun {
+                if let Some(v) = self.refs.keep_broken {
+                    // As the in-process solid: damage is irreversible across re-runs.
+                    self.inst.set_bool(v, &[true]).map_err(|e| self.err(e))?;
+                }
                 self.inst.save_state().map_err(|e| self.err(e))?;
                 self.saved = Some(w.index);
                 if self.inputs.is_none() {

@@ -73,7 +73,8 @@ impl Participant for SolidParticipant {
         if w.iteration == 0 {
             self.start = w.rerun.then(|| (w.index, self.solver.snapshot()));
         } else {
-            self.solver.restore(start_of(&self.start, w)?);
+            self.solver
+                .restore_keeping_breaks(start_of(&self.start, w)?);
         }
         self.solver.advance(w.steps)
     }

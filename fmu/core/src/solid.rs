@@ -6,6 +6,10 @@
 //! Optional input `dt_in` (s, default 0): a master that fixes the step of a window (implicit
 //! coupling re-runs a window with other pressures, which may change `dt`) sets it; 0 means
 //! the rule's `dt`. It must not exceed the solid's critical step (refused otherwise).
+//! Optional input `keep_broken` (Boolean, default false): when true, fmi3SetFMUState keeps
+//! the joints broken now broken (damage is irreversible across the re-runs of an implicit
+//! window; [`fdem_solid::SolidSolver::restore_keeping_breaks`]) — what the in-process solid
+//! does in implicit coupling.
 //!
 //! fmi3DoStep(t, h) takes round(h / dt) steps of `dt`; h must be a whole number of steps (the
 //! coupler's window of k steps is h = k·dt, accumulated step by step).
@@ -19,6 +23,7 @@ use fdem_solid::{Apertures, Snapshot, SolidSolver};
 
 pub const VR_PRESSURE: u32 = 10;
 pub const VR_DT_IN: u32 = 11;
+pub const VR_KEEP_BROKEN: u32 = 12;
 pub const VR_APERTURE_START: u32 = 20;
 pub const VR_APERTURE_END: u32 = 21;
 pub const VR_EDGE_LENGTH: u32 = 22;
@@ -46,6 +51,15 @@ static VARS: &[Var] = &[
         Dim::Scalar,
         Some("s"),
         "Solid step for the next doStep; 0 = the output dt (the coupled critical step rule)",
+    ),
+    var(
+        "keep_broken",
+        VR_KEEP_BROKEN,
+        Kind::Boolean,
+        Causality::Input,
+        Dim::Scalar,
+        None,
+        "fmi3SetFMUState keeps the joints broken now broken (implicit coupling re-runs)",
     ),
     var(
         "aperture_start",
@@ -248,8 +262,12 @@ impl Model for SolidModel {
         self.solver.snapshot()
     }
 
-    fn set_state(&mut self, s: &SolidState, _inputs: &Inputs) -> Result<(), String> {
-        self.solver.restore(s);
+    fn set_state(&mut self, s: &SolidState, inputs: &Inputs) -> Result<(), String> {
+        if inputs.bool(VR_KEEP_BROKEN).first() == Some(&true) {
+            self.solver.restore_keeping_breaks(s);
+        } else {
+            self.solver.restore(s);
+        }
         self.refresh();
         Ok(())
     }

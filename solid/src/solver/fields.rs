@@ -234,6 +234,24 @@ impl SolidSolver {
         self.steps = s.steps;
     }
 
+    /// Restores `s` but keeps broken the joints that are broken now (with their current
+    /// damage): damage is irreversible across the re-runs of an implicit coupling window, so
+    /// the broken set only grows from one iteration to the next and the window's fixed point
+    /// is not cut by a joint that breaks under one pressure guess and not under the next. A
+    /// joint kept this way is broken from the window start in the re-run (at most the window's
+    /// k steps earlier than it broke).
+    pub fn restore_keeping_breaks(&mut self, s: &Snapshot) {
+        let now: Vec<(usize, [f64; 3])> = (0..self.joints.broken.len())
+            .filter(|&k| self.joints.broken[k] && !s.broken[k])
+            .map(|k| (k, self.joints.damage[k]))
+            .collect();
+        self.restore(s);
+        for (k, d) in now {
+            self.joints.broken[k] = true;
+            self.joints.damage[k] = d;
+        }
+    }
+
     /// The discretisation's joint id of each internal joint (the order of [`Self::joints`]).
     pub fn joint_order(&self) -> &[u32] {
         &self.joint_order
