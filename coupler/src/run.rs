@@ -214,6 +214,8 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary> {
         if let Err(err) = c.advance(&w) {
             // The log stays a valid record of the run up to the failure, which it names.
             if let Some(mut l) = log.take() {
+                // An implicit window that did not converge: its iterations show how.
+                let _ = log_iterations(&mut l, &c, &w, false);
                 let _ = l.event(&event(&w, EventKind::Diverged, err.to_string()));
                 let _ = l.end_window();
                 let _ = l.finish();
@@ -327,30 +329,7 @@ fn log_window(l: &mut LogWriter, c: &Coupler, w: &Window) -> Result<()> {
     let fluid = c.fluid.is_some();
     // Implicit windows: every iteration's outputs and residual, then the accepted one (the
     // last iteration, whose outputs are the exchange's).
-    let its = &c.implicit.iterations;
-    if c.scheme == CouplingScheme::Implicit && fluid && w.index > 0 && !its.is_empty() {
-        for it in its {
-            let wi = Window {
-                iteration: it.index,
-                ..*w
-            };
-            let last = it.index + 1 == its.len() as u32;
-            log_arrays(l, &wi, &it.outputs, fluid)?;
-            l.field(Topic::PressureIn, i, it.index, w.t0, t1, &it.pressure_in)?;
-            l.residual(&Residual {
-                window: i,
-                iteration: it.index,
-                pressure_rel: it.residual,
-                aperture_rel: f64::NAN,
-            })?;
-            let kind = if last {
-                EventKind::Accept
-            } else {
-                EventKind::Iteration
-            };
-            l.event(&event(&wi, kind, String::new()))?;
-        }
-    } else {
+    if !log_iterations(l, c, w, true)? {
         l.event(&event(w, EventKind::Accept, String::new()))?;
         log_arrays(l, w, &c.ex, fluid)?;
         if c.scheme == CouplingScheme::Implicit && fluid {
@@ -368,6 +347,45 @@ fn log_window(l: &mut LogWriter, c: &Coupler, w: &Window) -> Result<()> {
         wetted_length: d.wetted_length,
         kinetic_energy: d.kinetic_energy,
     })
+}
+
+/// Logs the iterations of an implicit window (the last one as accepted if `accepted`).
+/// Returns false when the window has none (explicit schemes, window 0).
+fn log_iterations(l: &mut LogWriter, c: &Coupler, w: &Window, accepted: bool) -> Result<bool> {
+    let its = &c.implicit.iterations;
+    let fluid = c.fluid.is_some();
+    if !(c.scheme == CouplingScheme::Implicit && fluid && w.index > 0 && !its.is_empty()) {
+        return Ok(false);
+    }
+    for it in its {
+        let wi = Window {
+            iteration: it.index,
+            ..*w
+        };
+        let last = it.index + 1 == its.len() as u32;
+        log_arrays(l, &wi, &it.outputs, fluid)?;
+        l.field(
+            Topic::PressureIn,
+            w.index,
+            it.index,
+            w.t0,
+            w.t1,
+            &it.pressure_in,
+        )?;
+        l.residual(&Residual {
+            window: w.index,
+            iteration: it.index,
+            pressure_rel: it.residual,
+            aperture_rel: f64::NAN,
+        })?;
+        let kind = if last && accepted {
+            EventKind::Accept
+        } else {
+            EventKind::Iteration
+        };
+        l.event(&event(&wi, kind, String::new()))?;
+    }
+    Ok(true)
 }
 
 fn log_arrays(l: &mut LogWriter, w: &Window, ex: &Exchange, fluid: bool) -> Result<()> {
