@@ -193,18 +193,21 @@ impl FmuParticipant {
                 self.inst.get_f64(self.refs.pressure, &mut ex.pressure)
             }
             Role::Fluid => {
-                let n = self.sizes.0;
-                ex = Exchange::sized(n, 0);
-                let [a, b, l] = self.refs.edge_f64;
-                self.inst
-                    .get_f64(a, &mut ex.aperture_start)
-                    .and_then(|_| self.inst.get_f64(b, &mut ex.aperture_end))
-                    .and_then(|_| self.inst.get_f64(l, &mut ex.edge_length))
-                    .and_then(|_| self.inst.get_bool(self.refs.broken, &mut ex.broken))
+                ex = Exchange::sized(self.sizes.0, 0);
+                self.get_edge_arrays(&mut ex)
             }
         };
         r.map_err(|e| self.err(e))?;
         Ok(ex)
+    }
+
+    /// The edge arrays (the solid's outputs, the fluid's inputs) into `ex`.
+    fn get_edge_arrays(&mut self, ex: &mut Exchange) -> std::result::Result<(), String> {
+        let [a, b, l] = self.refs.edge_f64;
+        self.inst.get_f64(a, &mut ex.aperture_start)?;
+        self.inst.get_f64(b, &mut ex.aperture_end)?;
+        self.inst.get_f64(l, &mut ex.edge_length)?;
+        self.inst.get_bool(self.refs.broken, &mut ex.broken)
     }
 
     fn read_scalars(&mut self) -> Result<()> {
@@ -312,14 +315,7 @@ impl Participant for FmuParticipant {
 
     fn get_outputs(&mut self, ex: &mut Exchange) -> Result<()> {
         let r = match self.role {
-            Role::Solid => {
-                let [a, b, l] = self.refs.edge_f64;
-                self.inst
-                    .get_f64(a, &mut ex.aperture_start)
-                    .and_then(|_| self.inst.get_f64(b, &mut ex.aperture_end))
-                    .and_then(|_| self.inst.get_f64(l, &mut ex.edge_length))
-                    .and_then(|_| self.inst.get_bool(self.refs.broken, &mut ex.broken))
-            }
+            Role::Solid => self.get_edge_arrays(ex),
             Role::Fluid => self.inst.get_f64(self.refs.pressure, &mut ex.pressure),
         };
         r.map_err(|e| self.err(e))

@@ -158,14 +158,6 @@ impl Model for FluidModel {
         Ok(())
     }
 
-    fn get_u64(&mut self, vr: u32, _out: &mut [u64]) -> Result<(), String> {
-        Err(format!("no UInt64 output {vr}"))
-    }
-
-    fn get_bool(&mut self, vr: u32, _out: &mut [bool]) -> Result<(), String> {
-        Err(format!("no Boolean output {vr}"))
-    }
-
     fn state(&self) -> FluidState {
         self.solver.checkpoint()
     }

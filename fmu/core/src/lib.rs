@@ -55,8 +55,13 @@ pub trait Model: Sized + 'static {
     fn do_step(&mut self, inputs: &Inputs, t: f64, h: f64) -> Result<(), String>;
     /// Output values of a Float64 / UInt64 / Boolean variable (`out` has its element count).
     fn get_f64(&mut self, vr: u32, inputs: &Inputs, out: &mut [f64]) -> Result<(), String>;
-    fn get_u64(&mut self, vr: u32, out: &mut [u64]) -> Result<(), String>;
-    fn get_bool(&mut self, vr: u32, out: &mut [bool]) -> Result<(), String>;
+    /// UInt64 / Boolean outputs (none by default).
+    fn get_u64(&mut self, vr: u32, _out: &mut [u64]) -> Result<(), String> {
+        Err(format!("no UInt64 output {vr}"))
+    }
+    fn get_bool(&mut self, vr: u32, _out: &mut [bool]) -> Result<(), String> {
+        Err(format!("no Boolean output {vr}"))
+    }
     fn state(&self) -> Self::State;
     /// Restores a state; `inputs` are the inputs saved with it (already in force).
     fn set_state(&mut self, s: &Self::State, inputs: &Inputs) -> Result<(), String>;

@@ -248,14 +248,6 @@ impl Model for LumpedModel {
         Ok(())
     }
 
-    fn get_u64(&mut self, vr: u32, _out: &mut [u64]) -> Result<(), String> {
-        Err(format!("no UInt64 output {vr}"))
-    }
-
-    fn get_bool(&mut self, vr: u32, _out: &mut [bool]) -> Result<(), String> {
-        Err(format!("no Boolean output {vr}"))
-    }
-
     fn state(&self) -> LumpedState {
         self.state.clone()
     }
