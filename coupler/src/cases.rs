@@ -7,6 +7,7 @@ pub fn verify() -> Vec<Case> {
     let mut cases = Vec::new();
     cases.extend(fdem_fluid::verify_cases());
     cases.extend(fdem_solid::verify_cases());
+    cases.extend(crate::kgd::verify_cases());
     cases
 }
 

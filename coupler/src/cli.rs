@@ -18,6 +18,10 @@ pub struct CaseArgs {
     /// Threads for parallel solvers (0 = all cores).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
+    /// `fdem verify`: also write DIR/verification.md and DIR/img/verify_<case>.png (error
+    /// against wall time) for the cases run.
+    #[arg(long)]
+    pub report: Option<PathBuf>,
 }
 
 fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<()> {
@@ -181,17 +185,18 @@ pub fn run_cases(
         return Ok(ExitCode::SUCCESS);
     }
     let name = name.unwrap_or_default();
+    // `all`, one name, or a comma-separated list.
     let selected: Vec<&Case> = if name == "all" {
         cases.iter().collect()
     } else {
-        let c = cases.iter().find(|c| c.name == name).ok_or_else(|| {
-            let names: Vec<&str> = cases.iter().map(|c| c.name).collect();
-            Error::Other(format!(
-                "unknown case '{name}'; known: {}",
-                names.join(", ")
-            ))
-        })?;
-        vec![c]
+        name.split(',')
+            .map(|n| {
+                cases.iter().find(|c| c.name == n.trim()).ok_or_else(|| {
+                    let names: Vec<&str> = cases.iter().map(|c| c.name).collect();
+                    Error::Other(format!("unknown case '{n}'; known: {}", names.join(", ")))
+                })
+            })
+            .collect::<Result<_>>()?
     };
     let opts = CaseOptions {
         scenes_dir: args.scenes.clone(),
@@ -203,6 +208,16 @@ pub fn run_cases(
     for c in selected {
         eprintln!("running {} …", c.name);
         reports.push((c.run)(&opts)?);
+    }
+    if let Some(dir) = &args.report {
+        let command = format!(
+            "fdem verify {name} --threads {} --report {}",
+            args.threads,
+            dir.display()
+        );
+        for f in crate::verify_report::write(dir, &reports, args.threads, &command)? {
+            eprintln!("wrote {}", f.display());
+        }
     }
     let all_passed = reports.iter().all(|r| r.passed);
     if json {
@@ -251,6 +266,9 @@ fn print_report(r: &Report) {
             tol,
             row.wall_s
         );
+    }
+    for n in &r.notes {
+        println!("  note: {n}");
     }
     for f in &r.files {
         println!("  wrote {f}");

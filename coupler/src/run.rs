@@ -204,13 +204,10 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary> {
         if remaining == 0 || end_time.is_some_and(|e| c.time >= e) {
             break;
         }
-        let mut w = c.next_window(remaining)?;
-        if let Some(e) = end_time {
-            let left = ((e - w.t0) / w.dt).ceil().max(1.0) as u64;
-            if left < w.steps {
-                w = c.next_window(left)?;
-            }
-        }
+        let w = match end_time {
+            Some(e) => c.next_window_until(e, remaining)?,
+            None => c.next_window(remaining)?,
+        };
         if let Err(err) = c.advance(&w) {
             // The log stays a valid record of the run up to the failure, which it names.
             if let Some(mut l) = log.take() {

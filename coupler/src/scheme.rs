@@ -151,6 +151,18 @@ impl Coupler {
         })
     }
 
+    /// Like [`Coupler::next_window`], shortened so the window ends at the first step at or past
+    /// `end` s (a run's end, a comparison time).
+    pub fn next_window_until(&mut self, end: f64, max_steps: u64) -> Result<Window> {
+        let w = self.next_window(max_steps)?;
+        let left = ((end - w.t0) / w.dt).ceil().max(1.0) as u64;
+        if left < w.steps {
+            self.next_window(left)
+        } else {
+            Ok(w)
+        }
+    }
+
     /// Advances one window with the scheme. On error the state is that of the failure (the
     /// run stops; nothing is written from it).
     pub fn advance(&mut self, w: &Window) -> Result<()> {

@@ -380,6 +380,26 @@ fn validate(l: &LoadedScene) -> Result<()> {
         }
     }
 
+    if m.file.is_some() && !m.lines.is_empty() {
+        return err(
+            "mesh.lines",
+            "constraint lines are for the built-in mesher; draw them in the Gmsh file instead"
+                .into(),
+        );
+    }
+    for (i, line) in m.lines.iter().enumerate() {
+        let name = format!("mesh.lines[{i}]");
+        for p in line {
+            finite2(&name, *p)?;
+            if !inside(*p) {
+                return err(&name, format!("point {p:?} lies outside the domain"));
+            }
+        }
+        if line[0] == line[1] {
+            return err(&name, "the two end points coincide".into());
+        }
+    }
+
     for (i, f) in s.fractures.iter().enumerate() {
         let name = |k: &str| format!("fractures[{i}].{k}");
         finite2(&name("from"), f.from)?;

@@ -75,6 +75,9 @@ pub struct Report {
     /// Files written (plots), relative to the working directory.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub files: Vec<String>,
+    /// Figures that qualify the comparison (regime numbers, ratios), one sentence each.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
 }
 
 impl Report {
@@ -86,6 +89,7 @@ impl Report {
             passed,
             rows,
             files: vec![],
+            notes: vec![],
         }
     }
 }

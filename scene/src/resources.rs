@@ -157,6 +157,10 @@ pub fn builtin_triangles(s: &Scene) -> f64 {
         let l = ((f.to[0] - f.from[0]).powi(2) + (f.to[1] - f.from[1]).powi(2)).sqrt();
         n += band(l, 2.0, true, near);
     }
+    for p in &s.mesh.lines {
+        let l = ((p[1][0] - p[0][0]).powi(2) + (p[1][1] - p[0][1]).powi(2)).sqrt();
+        n += band(l, 2.0, true, near);
+    }
     for w in &s.wells {
         for p in w.points.windows(2) {
             let l = ((p[1][0] - p[0][0]).powi(2) + (p[1][1] - p[0][1]).powi(2)).sqrt();

@@ -98,6 +98,11 @@ pub struct MeshSettings {
     /// Gmsh 4.1 `.msh` file (relative to the scene file); replaces the built-in mesher.
     #[serde(default)]
     pub file: Option<String>,
+    /// Constraint lines of the built-in mesher, m (`[[x0, y0], [x1, y1]]` each): the mesh has
+    /// edges along them, spaced at `size_near`, and nothing else (no joint, no fluid). A
+    /// fracture expected to run along a known straight path (KGD) grows along them.
+    #[serde(default)]
+    pub lines: Vec<[[f64; 2]; 2]>,
 }
 
 fn default_grading() -> f64 {
@@ -120,6 +125,7 @@ impl Default for MeshSettings {
             min_angle: default_min_angle(),
             max_triangles: default_max_triangles(),
             file: None,
+            lines: vec![],
         }
     }
 }
@@ -217,6 +223,22 @@ pub struct Joints {
     /// Tangential penalty p_t = factor × E, –.
     #[serde(default = "default_penalty")]
     pub shear_penalty: f64,
+    /// Which joints are open to the fluid (and loaded by its pressure).
+    #[serde(default)]
+    pub flow: JointFlow,
+}
+
+/// `[joints] flow`: where the fluid may enter.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum JointFlow {
+    /// Broken joints only: the cohesive zone ahead of a fracture stays dry (a fluid lag of its
+    /// length).
+    #[default]
+    Broken,
+    /// Also joints softening past their peak (D > 0 at 2 of their 3 points, the rule of the
+    /// break with D ≥ 1): the process zone is permeable, so the fluid reaches the cohesive tip.
+    Softening,
 }
 
 fn default_penalty() -> f64 {

@@ -82,6 +82,8 @@ pub struct JointLaw {
     pub inv_4c: f64,
     /// What a broken joint carries in compression.
     pub contact: bool,
+    /// `[joints] flow = "softening"`: joints past their peak are open to the fluid too.
+    pub flow_softening: bool,
 }
 
 impl JointLaw {
@@ -101,6 +103,7 @@ impl JointLaw {
             inv_4ft: 0.0,
             inv_4c: 0.0,
             contact,
+            flow_softening: j.flow == fdem_scene::scene::JointFlow::Softening,
         }
         .with_range()
     }
@@ -133,7 +136,15 @@ impl JointLaw {
             inv_4ft: 0.0,
             inv_4c: 0.0,
             contact,
+            flow_softening: false,
         }
+    }
+
+    /// Open to the fluid (DESIGN §5: broken joints; with `flow_softening` also joints whose
+    /// damage is positive at 2 of their 3 points, i.e. softening past the peak).
+    #[inline]
+    pub fn open_to_flow(&self, broken: bool, damage: &[f64; 3]) -> bool {
+        broken || (self.flow_softening && damage.iter().filter(|&&d| d > 0.0).count() >= 2)
     }
 
     /// Peak opening o_p = 2 h f_t / p, m.
@@ -285,6 +296,7 @@ mod tests {
             gii: 200.0,
             normal_penalty: 10.0,
             shear_penalty: 10.0,
+            flow: Default::default(),
         };
         JointLaw::new(&j, 1e10, true)
     }

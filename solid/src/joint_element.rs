@@ -45,7 +45,8 @@ pub struct JointState<'a> {
 }
 
 /// Forces of one joint on its nodes [a0, a1, b0, b1], N per unit thickness, including the
-/// pressure load when broken (`pressure` is read only then; `offset` = the in-situ offsets, if
+/// pressure load when open to the fluid ([`JointLaw::open_to_flow`]: broken, or softening with
+/// `[joints] flow = "softening"`; `pressure` is read only then; `offset` = the in-situ offsets, if
 /// any). Updates damage, plastic slip and the broken flag (D ≥ 1 at 2 of
 /// the 3 points).
 #[inline(always)]
@@ -112,7 +113,7 @@ pub fn joint_forces(
     let fb0 = [w_end * t0[0] + w_mid * tm[0], w_end * t0[1] + w_mid * tm[1]];
     let fb1 = [w_end * t1[0] + w_mid * tm[0], w_end * t1[1] + w_mid * tm[1]];
     let mut f = [[-fb0[0], -fb0[1]], [-fb1[0], -fb1[1]], fb0, fb1];
-    if *st.broken && (pressure[0] != 0.0 || pressure[1] != 0.0) {
+    if (pressure[0] != 0.0 || pressure[1] != 0.0) && law.open_to_flow(*st.broken, st.damage) {
         add_pressure_load(&mut f, x, *pressure, [o[0].max(0.0), o[2].max(0.0)], e);
     }
     f

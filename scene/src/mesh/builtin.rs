@@ -39,6 +39,7 @@ impl SizeField {
         for w in &s.wells {
             segments.extend(w.points.windows(2).map(|p| [p[0], p[1]]));
         }
+        segments.extend(s.mesh.lines.iter().copied());
         SizeField {
             size: s.mesh_size(),
             size_near: s.mesh_size_near(),
@@ -133,6 +134,8 @@ enum Tag {
     Hole(usize),
     Fracture(usize),
     Well(usize),
+    /// A `mesh.lines` constraint: edges, no meaning.
+    Line,
 }
 
 /// A straight constraint piece with the points where it must be split (parameter, point).
@@ -180,6 +183,14 @@ pub fn mesh_scene_geometry(scene: &LoadedScene) -> Result<Mesh> {
                 splits: vec![],
             });
         }
+    }
+    for l in &s.mesh.lines {
+        lines.push(Line {
+            a: l[0],
+            b: l[1],
+            tag: Tag::Line,
+            splits: vec![],
+        });
     }
     let n_features = lines.len();
 
@@ -456,6 +467,7 @@ pub fn mesh_scene_geometry(scene: &LoadedScene) -> Result<Mesh> {
                     Tag::Hole(h) => &mut mesh.holes[h],
                     Tag::Fracture(f) => &mut mesh.fractures[f],
                     Tag::Well(w) => &mut mesh.wells[w],
+                    Tag::Line => continue,
                 };
                 if !group.contains(&[ia, ib]) && !group.contains(&[ib, ia]) {
                     group.push([ia, ib]);

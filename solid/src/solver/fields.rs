@@ -15,7 +15,9 @@ impl SolidSolver {
         out.broken.resize(ne, false);
         for k in 0..nj {
             let j = self.joint_order[k] as usize;
-            let broken = self.joints.broken[k];
+            let broken = self
+                .joint_law
+                .open_to_flow(self.joints.broken[k], &self.joints.damage[k]);
             out.broken[j] = broken;
             if !broken {
                 // No flow through an intact joint: its geometry is not needed (most joints of
