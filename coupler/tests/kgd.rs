@@ -49,7 +49,8 @@ fn shipped_scenes_sit_in_their_regimes_with_a_small_cohesive_zone_and_a_far_boun
                 );
             }
         }
-        assert!(joints as f64 >= 2.8 / h, "{regime:?}: {joints} joints");
+        // The zone runs to x = 1.5 m: a joint per element along it.
+        assert!(joints as f64 >= 1.4 / h, "{regime:?}: {joints} joints");
     }
 }
 

@@ -8,13 +8,21 @@
 //! pressure, at the comparison times [`TIME_FRACTIONS`] × the scene's end time. Wall time of a
 //! row: from the start of that mesh's run (model build included) to its time.
 //!
-//! Measured quantities, from the exchanged arrays (DESIGN §7): L = half the x-extent of the
-//! broken joint edges (the fluid-filled fracture; the cohesive zone ahead of it is not
-//! counted), w₀ = the solid's aperture at the injection node (mean over its broken edges),
-//! p₀ = the fluid pressure there.
+//! Symmetry: a scene whose injection point lies on the domain's left edge is the half model
+//! x ≥ 0 (that edge with `fix_x`, the symmetry plane of the fracture): its rate is half the
+//! total, so Q₀ = 2 × rate, and L is the x-extent of the fracture from the edge. (A full model
+//! of the toughness case grows one wing only: with a uniform pressure both tips have the same
+//! K, so the first to break takes the whole growth; see docs/kgd.md.)
+//!
+//! Measured quantities, from the exchanged arrays (DESIGN §7): L from the x-extent of the
+//! edges open to flow (broken joints, and softening ones with `[joints] flow = "softening"`:
+//! the fluid-filled fracture up to the cohesive tip), w₀ = the solid's aperture at the
+//! injection node (mean over its open edges), p₀ = the fluid pressure there minus the confining
+//! stress −σ_yy of `[insitu]` (the closed forms' net pressure).
 //!
 //! Mesh overrides per `h`: `mesh.size_near = h` (the constraint `mesh.lines` along y = 0 are
-//! divided at h) and the joint zone shrunk to |y| ≤ h/2, so joints sit on the y = 0 edges only.
+//! divided at h) and the joint zone shrunk to |y| ≤ 0.35 h ([`ZONE_HALF_WIDTH`]), so joints sit on
+//! the y = 0 edges only.
 
 pub mod closed_form;
 
@@ -45,9 +53,13 @@ impl Regime {
             Regime::Viscosity => "kgd_viscosity.toml",
         }
     }
-    /// Element sizes along the fracture, m (coarse to fine, ratio 2).
+    /// Element sizes along the fracture, m (coarse to fine, ratio 2): the finest puts 4 elements
+    /// in the cohesive zone of the scene.
     pub fn sizes(self) -> [f64; 3] {
-        [1.0 / 16.0, 1.0 / 32.0, 1.0 / 64.0]
+        match self {
+            Regime::Toughness => [1.0 / 32.0, 1.0 / 64.0, 1.0 / 128.0],
+            Regime::Viscosity => [1.0 / 16.0, 1.0 / 32.0, 1.0 / 64.0],
+        }
     }
     /// Tolerance on each relative error at the finest mesh (the targets).
     pub fn tolerance(self) -> f64 {
@@ -95,8 +107,13 @@ pub struct Problem {
     pub end: f64,
     /// Cohesive-zone length E'G_I/f_t², m ([`cohesive_zone`]).
     pub cohesive_zone: f64,
-    /// Distance from the injection point to the nearest outer edge, m.
+    /// Distance from the injection point to the nearest outer edge (not the symmetry plane), m.
     pub half_width: f64,
+    /// Fracture wings in the model: 1 for the half model (injection on the left edge), else 2.
+    pub wings: u32,
+    /// Confining stress normal to the fracture, −σ_yy of `[insitu]`, Pa (≥ 0 in compression):
+    /// the closed forms' pressure is the net pressure p − σ₀.
+    pub confining: f64,
     pub rayleigh: f64,
     /// Fluid bulk modulus K_w, Pa.
     pub bulk_modulus: f64,
@@ -123,14 +140,24 @@ impl Problem {
             return Err(bad("[time] end must be set"));
         }
         let d = &s.domain;
+        let wings = if (at[0] - d.origin[0]).abs() <= 1e-9 * d.width {
+            1
+        } else {
+            2
+        };
         let half_width = [
-            at[0] - d.origin[0],
+            if wings == 1 {
+                f64::INFINITY
+            } else {
+                at[0] - d.origin[0]
+            },
             d.origin[0] + d.width - at[0],
             at[1] - d.origin[1],
             d.origin[1] + d.height - at[1],
         ]
         .into_iter()
         .fold(f64::INFINITY, f64::min);
+        let q0 = q0 * (3 - wings) as f64;
         let groups = Groups::new(solid.young, solid.poisson, joints.gi, fluid.viscosity, q0);
         Ok(Problem {
             groups,
@@ -139,9 +166,17 @@ impl Problem {
             half_width,
             rayleigh: rayleigh_speed(solid.young, solid.poisson, solid.density),
             bulk_modulus: fluid.bulk_modulus,
+            wings,
+            confining: -s.insitu.as_ref().map(|i| i.syy).unwrap_or(0.0),
         })
     }
 }
+
+/// Half-width of the joint zone over the element size: the triangles on the constraint line
+/// have their centroids at ≈ 0.29 h (equilateral), those of the next row at ≈ 0.58 h; at the
+/// symmetry edge, where the mesher seeds no equilateral layer, irregular triangles reach down
+/// to ≈ 0.45 h, and 0.35 h keeps them (and their off-axis edges) out of the zone.
+pub const ZONE_HALF_WIDTH: f64 = 0.35;
 
 /// The model of `regime`'s scene with element size `h` along the fracture.
 pub fn model(scenes_dir: &Path, regime: Regime, h: f64) -> Result<Model> {
@@ -155,7 +190,8 @@ pub fn model(scenes_dir: &Path, regime: Regime, h: f64) -> Result<Model> {
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
                     (a.min(p[0]), b.max(p[0]))
                 });
-            *z = vec![[x0, -0.5 * h], [x1, -0.5 * h], [x1, 0.5 * h], [x0, 0.5 * h]];
+            let y = ZONE_HALF_WIDTH * h;
+            *z = vec![[x0, -y], [x1, -y], [x1, y], [x0, y]];
         }
     }
     Model::build(loaded)
@@ -203,7 +239,11 @@ pub fn run(opts: &CaseOptions, regime: Regime, h: f64, times: &[f64]) -> Result<
         }
         out.push(Sample {
             t: c.time,
-            measured: measure(&model.network, &c.ex, inlet as usize),
+            measured: {
+                let mut m = measure(&model.network, &c.ex, inlet as usize, problem.wings);
+                m.p0 -= problem.confining;
+                m
+            },
             exact: regime.solution(&problem.groups, c.time),
             wall_s: start.elapsed().as_secs_f64(),
             steps: c.steps,
@@ -214,8 +254,8 @@ pub fn run(opts: &CaseOptions, regime: Regime, h: f64, times: &[f64]) -> Result<
 }
 
 /// Half-length, inlet aperture and inlet pressure from the exchanged arrays (see the module
-/// documentation).
-pub fn measure(net: &Network, ex: &Exchange, inlet: usize) -> Fracture {
+/// documentation); `wings` = 1 for the half model, 2 for the full one.
+pub fn measure(net: &Network, ex: &Exchange, inlet: usize, wings: u32) -> Fracture {
     let (mut x0, mut x1) = (f64::INFINITY, f64::NEG_INFINITY);
     let (mut w_sum, mut w_n) = (0.0, 0u32);
     for (e, &[a, b]) in net.edge_nodes.iter().enumerate() {
@@ -237,7 +277,11 @@ pub fn measure(net: &Network, ex: &Exchange, inlet: usize) -> Fracture {
         }
     }
     Fracture {
-        l: if x1 > x0 { 0.5 * (x1 - x0) } else { 0.0 },
+        l: if x1 > x0 {
+            (x1 - x0) / wings as f64
+        } else {
+            0.0
+        },
         w0: if w_n > 0 { w_sum / w_n as f64 } else { 0.0 },
         p0: ex.pressure.get(inlet).copied().unwrap_or(0.0),
     }
@@ -290,7 +334,8 @@ pub fn notes(problem: &Problem, regime: Regime, times: &[f64]) -> Vec<String> {
             regime.sizes()[2]
         ),
         format!(
-            "domain: injection point to the nearest (fixed) edge = {:.2} m = {:.1} L(end)",
+            "domain: {}; injection point to the nearest fixed edge = {:.2} m = {:.1} L(end)",
+            if problem.wings == 1 { "half model x >= 0 (symmetry plane x = 0), Q0 = 2 x the scene's rate" } else { "full model" },
             problem.half_width,
             problem.half_width / last.l
         ),
@@ -302,8 +347,9 @@ pub fn notes(problem: &Problem, regime: Regime, times: &[f64]) -> Vec<String> {
             problem.rayleigh
         ),
         format!(
-            "fluid compressibility against the fracture compliance: p0/K_w = {:.2} % at t = {:.4e} s",
-            100.0 * first.p0 / problem.bulk_modulus,
+            "confining stress sigma_0 = {:.3e} Pa (p0 is the net pressure p - sigma_0); fluid compression stores (sigma_0 + p0)/K_w = {:.2} % of the fracture volume at t = {:.4e} s",
+            problem.confining,
+            100.0 * (problem.confining + first.p0) / problem.bulk_modulus,
             times[0]
         ),
     ]
