@@ -53,8 +53,9 @@ impl Regime {
             Regime::Viscosity => "kgd_viscosity.toml",
         }
     }
-    /// Element sizes along the fracture, m (coarse to fine, ratio 2): the finest puts 4 elements
-    /// in the cohesive zone of the scene.
+    /// Element sizes along the fracture, m (coarse to fine, ratio 2). Toughness: 2, 4 and 8
+    /// elements in the scene's cohesive zone; viscosity: the cohesive zone is below h (see the
+    /// scene) and the sizes resolve the viscous tip region.
     pub fn sizes(self) -> [f64; 3] {
         match self {
             Regime::Toughness => [1.0 / 32.0, 1.0 / 64.0, 1.0 / 128.0],
