@@ -20,7 +20,7 @@ use fdem_scene::scene::Acceleration;
 const QR_EPS: f64 = 1e-10;
 
 /// State of the acceleration across iterations and windows.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Accelerator {
     kind: Acceleration,
     omega0: f64,

@@ -5,6 +5,7 @@ use crate::participant::{Diagnostics, Exchange, Participant, Role, Window};
 use fdem_fluid::FluidSolver;
 use fdem_scene::{Error, Model, Network, Result};
 use fdem_solid::coupled_step::{ExchangeView, StepRule};
+use fdem_solid::output::Progress;
 use fdem_solid::{Apertures, SolidSolver};
 use std::path::{Path, PathBuf};
 
@@ -16,6 +17,8 @@ pub struct SolidParticipant {
     rule: StepRule,
     apertures: Apertures,
     writer: Option<fdem_solid::output::Writer>,
+    /// Field outputs of the run before a restart, continued by the first [`Self::write_fields`].
+    resumed_output: Option<Progress>,
     /// State at the start of the current window, for its re-runs (implicit coupling).
     start: Option<(u64, fdem_solid::Snapshot)>,
 }
@@ -31,6 +34,7 @@ impl SolidParticipant {
             rule: StepRule::from_scene(scene),
             apertures: Apertures::default(),
             writer: None,
+            resumed_output: None,
             start: None,
         })
     }
@@ -105,13 +109,56 @@ impl Participant for SolidParticipant {
 
     fn write_fields(&mut self, dir: &Path) -> Result<Vec<PathBuf>> {
         if self.writer.is_none() {
-            self.writer = Some(fdem_solid::output::Writer::new(dir)?);
+            self.writer = Some(match self.resumed_output.take() {
+                Some(p) => fdem_solid::output::Writer::resume(dir, p)?,
+                None => fdem_solid::output::Writer::new(dir)?,
+            });
         }
         match &mut self.writer {
             Some(w) => w.write(&self.solver),
             None => Ok(vec![]),
         }
     }
+
+    fn save_state(&self) -> Result<serde_json::Value> {
+        let snapshot = self.solver.snapshot();
+        if !snapshot.serialisable() {
+            return Err(Error::Other(
+                "solid: contact mode \"full\" keeps a state that cannot be saved in a restart file"
+                    .into(),
+            ));
+        }
+        let output = match (&self.writer, &self.resumed_output) {
+            (Some(w), _) => Some(w.progress()),
+            (None, p) => p.clone(),
+        };
+        to_json(&SolidRestart { snapshot, output })
+    }
+
+    fn load_state(&mut self, state: serde_json::Value) -> Result<()> {
+        let r: SolidRestart = from_json(state, "solid")?;
+        self.solver.check_snapshot(&r.snapshot)?;
+        self.solver.restore(&r.snapshot);
+        self.writer = None;
+        self.resumed_output = r.output;
+        Ok(())
+    }
+}
+
+/// The solid's part of a restart file.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct SolidRestart {
+    snapshot: fdem_solid::Snapshot,
+    /// The VTU files written so far (none before the first output).
+    output: Option<Progress>,
+}
+
+fn to_json<T: serde::Serialize>(v: &T) -> Result<serde_json::Value> {
+    serde_json::to_value(v).map_err(|e| Error::Other(format!("saving a state: {e}")))
+}
+
+fn from_json<T: serde::de::DeserializeOwned>(v: serde_json::Value, who: &str) -> Result<T> {
+    serde_json::from_value(v).map_err(|e| Error::Other(format!("{who} state: {e}")))
 }
 
 /// The fracture-network flow solver as a participant.
@@ -157,6 +204,12 @@ impl Participant for FluidParticipant {
     fn get_outputs(&mut self, ex: &mut Exchange) -> Result<()> {
         ex.pressure.clone_from_slice(self.solver.pressure());
         Ok(())
+    }
+    fn save_state(&self) -> Result<serde_json::Value> {
+        to_json(&self.solver.checkpoint())
+    }
+    fn load_state(&mut self, state: serde_json::Value) -> Result<()> {
+        self.solver.restore(&from_json(state, "fluid")?)
     }
     fn diagnostics(&self) -> Diagnostics {
         Diagnostics {

@@ -4,6 +4,7 @@ pub mod accelerate;
 pub mod backend;
 pub mod bench;
 pub mod cases;
+pub mod checkpoint;
 pub mod cli;
 pub mod external;
 pub mod fmu;

@@ -64,7 +64,8 @@ enum Command {
 #[derive(clap::Args)]
 struct RunArgs {
     /// Scene file (TOML).
-    scene: PathBuf,
+    #[arg(required_unless_present = "resume")]
+    scene: Option<PathBuf>,
     /// Output folder (default: `[output] dir`, else out/<scene name>).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -98,6 +99,17 @@ struct RunArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Write a restart file (DIR/checkpoint.json, replaced atomically) every N sync windows, so
+    /// `--resume DIR` can continue the run after a crash (default: none). Only with the
+    /// in-process participants (not --fluid-exec, --solid-fmu, --fluid-fmu), not with contact
+    /// mode "full".
+    #[arg(long, value_name = "N")]
+    checkpoint_every: Option<u64>,
+    /// Continue the run of output folder DIR from its checkpoint: same scene (refused if the
+    /// file changed) and settings; the results and the log (without timing) are bit-identical
+    /// to an uninterrupted run. Only --threads and --quiet may be given with it.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "out", "max_steps", "sync_steps", "output_every", "fluid_exec", "solid_fmu", "fluid_fmu", "no_log", "no_timing", "checkpoint_every"])]
+    resume: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -207,7 +219,7 @@ fn run(a: RunArgs) -> fdem_scene::Result<ExitCode> {
     use fdem_coupler::backend::Backend;
     use fdem_coupler::participant::Role;
     cli::run(&fdem_coupler::run::RunOptions {
-        scene: a.scene,
+        scene: a.scene.unwrap_or_default(),
         out: a.out,
         max_steps: a.max_steps,
         threads: a.threads,
@@ -218,6 +230,8 @@ fn run(a: RunArgs) -> fdem_scene::Result<ExitCode> {
         solid: Backend::from_options(None, a.solid_fmu, Role::Solid)?,
         fluid: Backend::from_options(a.fluid_exec, a.fluid_fmu, Role::Fluid)?,
         sync_steps: a.sync_steps,
+        checkpoint_every: a.checkpoint_every,
+        resume: a.resume,
     })
 }
 

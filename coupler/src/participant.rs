@@ -2,7 +2,7 @@
 //! it (in-process library, FMU, external process). The arrays are those of the coupling
 //! interface (DESIGN §7, `docs/coupling.md`); sizes come from the scene's hydraulic network.
 
-use fdem_scene::Result;
+use fdem_scene::{Error, Result};
 
 /// Which half of the coupling a participant is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -40,7 +40,7 @@ pub struct Window {
 
 /// The exchanged arrays (DESIGN §7). Edge arrays have `n_edges` entries in network edge order,
 /// `pressure` has `n_nodes` in network node order.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Exchange {
     /// Aperture at each edge's first / second node, m (0 on intact joints).
     pub aperture_start: Vec<f64>,
@@ -124,6 +124,22 @@ pub trait Participant: Send {
     /// Writes field output (VTU) for the current state into `dir`, if it can. Returns the files.
     fn write_fields(&mut self, _dir: &std::path::Path) -> Result<Vec<std::path::PathBuf>> {
         Ok(vec![])
+    }
+    /// The participant's state after a window, for a restart file (`fdem run
+    /// --checkpoint-every`, `coupler/src/checkpoint.rs`). Participants that cannot save theirs
+    /// say so.
+    fn save_state(&self) -> Result<serde_json::Value> {
+        Err(Error::Other(format!(
+            "{}: this participant cannot save its state in a restart file",
+            self.label()
+        )))
+    }
+    /// Returns to a state from [`Participant::save_state`] of the same participant and scene.
+    fn load_state(&mut self, _state: serde_json::Value) -> Result<()> {
+        Err(Error::Other(format!(
+            "{}: this participant cannot be restarted from a restart file",
+            self.label()
+        )))
     }
     /// Ends the participant (closes processes, frees FMU instances).
     fn finish(&mut self) -> Result<()> {

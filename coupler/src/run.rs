@@ -3,6 +3,7 @@
 //! (MCAP, DESIGN §9) and `summary.json`.
 
 use crate::backend::{participant, Backend, Files};
+use crate::checkpoint::{self, Checkpoint};
 use crate::log::{
     Diagnostics as LogDiagnostics, Event, EventKind, LogWriter, Residual, Timing, Topic,
     WriterOptions,
@@ -10,7 +11,7 @@ use crate::log::{
 use crate::participant::{Exchange, Role, Window};
 use crate::scheme::Coupler;
 use crate::tips::{fracture_tips, snapshot_png};
-use fdem_scene::scene::CouplingScheme;
+use fdem_scene::scene::{ContactMode, CouplingScheme};
 use fdem_scene::{Error, Model, Result};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -38,6 +39,11 @@ pub struct RunOptions {
     pub fluid: Backend,
     /// Overrides `[coupling] sync_steps`.
     pub sync_steps: Option<u64>,
+    /// Write a restart file (`checkpoint.json`) every N sync windows (`None`: never).
+    pub checkpoint_every: Option<u64>,
+    /// Continue the run of this output folder from its checkpoint (the scene and settings come
+    /// from the checkpoint; `threads` and `quiet` from these options).
+    pub resume: Option<PathBuf>,
 }
 
 /// What a run produced (also written to `summary.json`).
@@ -66,10 +72,68 @@ pub struct RunSummary {
     pub outputs: Vec<serde_json::Value>,
 }
 
-/// Runs a scene.
+/// Runs a scene, or resumes a run from its checkpoint.
 pub fn run(opts: &RunOptions) -> Result<RunSummary> {
+    let Some(dir) = &opts.resume else {
+        return run_from(opts, None);
+    };
+    let cp = checkpoint::read(dir)?;
+    let s = &cp.settings;
+    let resumed = RunOptions {
+        scene: s.scene.clone(),
+        out: Some(dir.clone()),
+        max_steps: s.max_steps,
+        threads: opts.threads,
+        quiet: opts.quiet,
+        no_log: s.no_log,
+        no_timing: s.no_timing,
+        output_every: s.output_every,
+        solid: Backend::InProcess,
+        fluid: Backend::InProcess,
+        sync_steps: s.sync_steps,
+        checkpoint_every: Some(s.checkpoint_every),
+        resume: None,
+    };
+    run_from(&resumed, Some(cp))
+}
+
+/// Refuses `--checkpoint-every` for runs whose state a restart file cannot hold, before the
+/// run starts.
+fn check_checkpointable(model: &Model, opts: &RunOptions) -> Result<()> {
+    if opts.checkpoint_every == Some(0) {
+        return Err(Error::Other(
+            "--checkpoint-every must be at least 1 (windows between checkpoints)".into(),
+        ));
+    }
+    if opts.solid != Backend::InProcess || opts.fluid != Backend::InProcess {
+        return Err(Error::Other(
+            "--checkpoint-every saves the states of the in-process participants only: not of an external process (--fluid-exec) or an FMU (--solid-fmu, --fluid-fmu); run in-process, or without checkpoints".into(),
+        ));
+    }
+    if model.scene.scene.contact.mode == ContactMode::Full {
+        return Err(model.scene.error(
+            "contact.mode",
+            "mode \"full\" keeps a contact state that restart files cannot hold: run without --checkpoint-every, or with another contact mode",
+        ));
+    }
+    Ok(())
+}
+
+/// Runs a scene from its start (`resume` = None) or from a checkpoint of it.
+fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary> {
     let wall0 = Instant::now();
-    let model = Model::load(&opts.scene)?;
+    let wall_before = resume.as_ref().map_or(0.0, |cp| cp.wall_s);
+    let scene_path = match &resume {
+        Some(cp) => cp.settings.scene_path.clone(),
+        None => opts.scene.clone(),
+    };
+    let model = Model::load(&scene_path)?;
+    if let (Some(cp), Some(dir)) = (&resume, &opts.out) {
+        checkpoint::check_scene(cp, dir, model.scene.text.as_bytes())?;
+    }
+    if opts.checkpoint_every.is_some() {
+        check_checkpointable(&model, opts)?;
+    }
     let scene = &model.scene.scene;
     let out = opts.out.clone().unwrap_or_else(|| {
         if scene.output.dir.is_empty() {
@@ -108,6 +172,21 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary> {
     let mut c = Coupler::new(solid, fluid, coupling.scheme, sync_steps, sizes, kw)?;
     c.implicit = crate::scheme::Implicit::from_scene(coupling);
     c.implicit.record = !opts.no_log;
+    if let Some(cp) = &resume {
+        let e =
+            |err: Error| Error::Other(format!("{}: {err}", out.join(checkpoint::FILE).display()));
+        c.load_state(cp.coupler.clone()).map_err(e)?;
+        c.solid.load_state(cp.solid.clone()).map_err(e)?;
+        match (c.fluid.as_mut(), &cp.fluid) {
+            (Some(f), Some(state)) => f.load_state(state.clone()).map_err(e)?,
+            (None, None) => {}
+            _ => {
+                return Err(e(Error::Other(
+                    "the checkpoint and the scene disagree on whether there is a fluid".into(),
+                )))
+            }
+        }
+    }
 
     let log_path = out.join(if scene.output.log.is_empty() {
         "coupling.mcap"
@@ -127,6 +206,8 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary> {
     });
     let mut log = if opts.no_log {
         None
+    } else if let Some(cp) = &resume {
+        Some(LogWriter::resume(&log_path, cp.window + 1)?)
     } else {
         let metadata = vec![
             ("scene".to_string(), opts.scene.display().to_string()),
@@ -181,7 +262,6 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary> {
         }
     }
 
-    let mut outputs = vec![];
     let context = crate::tips::context_lines(&model);
     let write_output = |c: &mut Coupler, k: usize| -> Result<serde_json::Value> {
         let t = Instant::now();
@@ -193,12 +273,26 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary> {
         c.wall.output_s += t.elapsed().as_secs_f64();
         Ok(serde_json::json!({"t": c.time, "window": c.window, "files": files, "png": png}))
     };
-    outputs.push(write_output(&mut c, 0)?);
     let interval = scene.output.interval;
-    let mut next_output = interval;
+    let (mut outputs, mut next_output) = match &resume {
+        Some(cp) => (cp.outputs.clone(), cp.next_output),
+        None => (vec![write_output(&mut c, 0)?], interval),
+    };
+    let checkpoint_settings = opts.checkpoint_every.map(|every| checkpoint::Settings {
+        scene: opts.scene.clone(),
+        scene_path: std::fs::canonicalize(&scene_path).unwrap_or_else(|_| scene_path.clone()),
+        max_steps: opts.max_steps,
+        sync_steps: opts.sync_steps,
+        output_every: opts.output_every,
+        no_log: opts.no_log,
+        no_timing: opts.no_timing,
+        checkpoint_every: every,
+    });
+    let scene_sha256 = checkpoint::sha256(model.scene.text.as_bytes());
 
     let bar = progress(opts.quiet, end_time.is_some(), step_budget);
     let t_loop = Instant::now();
+    let steps0 = c.steps;
     loop {
         let remaining = step_budget - c.steps;
         if remaining == 0 || end_time.is_some_and(|e| c.time >= e) {
@@ -252,6 +346,30 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary> {
             }
             outputs.push(write_output(&mut c, outputs.len())?);
         }
+        if let Some(settings) = checkpoint_settings
+            .as_ref()
+            .filter(|s| c.window % s.checkpoint_every == 0)
+        {
+            // The log must hold every window the checkpoint counts on, also after a crash.
+            if let Some(l) = &log {
+                l.sync()?;
+            }
+            checkpoint::write(
+                &out,
+                &Checkpoint {
+                    fdem_version: env!("CARGO_PKG_VERSION").to_string(),
+                    scene_sha256: scene_sha256.clone(),
+                    settings: settings.clone(),
+                    window: c.window,
+                    coupler: c.save_state(),
+                    solid: c.solid.save_state()?,
+                    fluid: c.fluid.as_ref().map(|f| f.save_state()).transpose()?,
+                    outputs: outputs.clone(),
+                    next_output,
+                    wall_s: wall_before + wall0.elapsed().as_secs_f64(),
+                },
+            )?;
+        }
         let d = c.diagnostics();
         let pos = match end_time {
             Some(e) => (1000.0 * c.time / e).min(1000.0) as u64,
@@ -261,7 +379,7 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary> {
         bar.set_message(format!(
             "t = {:.4e} s, {:.0} steps/s, broken {}, p_inj = {:.3e} Pa",
             c.time,
-            c.steps as f64 / t_loop.elapsed().as_secs_f64().max(1e-9),
+            (c.steps - steps0) as f64 / t_loop.elapsed().as_secs_f64().max(1e-9),
             d.broken.unwrap_or(0),
             d.injection_pressure.unwrap_or(0.0),
         ));
@@ -301,7 +419,7 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary> {
         steps: c.steps,
         time: c.time,
         stopped_by_max_steps: stopped && c.steps >= step_budget,
-        wall_s: wall0.elapsed().as_secs_f64(),
+        wall_s: wall_before + wall0.elapsed().as_secs_f64(),
         wall_split: c.wall,
         log: log_info,
         broken_joints: d.broken,

@@ -15,7 +15,7 @@ use fdem_scene::{Error, Result};
 use std::time::Instant;
 
 /// Wall time spent per part of a run, s.
-#[derive(Debug, Clone, Copy, Default, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, serde::Serialize, serde::Deserialize)]
 pub struct WallTimes {
     /// Solid steps and the choice of its step (the coupled critical step).
     pub solid_s: f64,
@@ -46,6 +46,22 @@ pub struct Coupler {
     monitor: PressureMonitor,
     /// Settings and state of the implicit scheme.
     pub implicit: Implicit,
+}
+
+/// What a restarted run needs of the coupler after a window: the exchange, the clock, the wall
+/// times so far, the divergence monitor and the acceleration's history (IQN-ILS reuses past
+/// windows' columns).
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct CouplerState {
+    ex: Exchange,
+    window: u64,
+    /// s.
+    time: f64,
+    steps: u64,
+    wall: WallTimes,
+    monitor: PressureMonitor,
+    acc: Accelerator,
+    iterations_total: u64,
 }
 
 /// The implicit scheme: iterate a window until the relative pressure residual
@@ -325,6 +341,50 @@ impl Coupler {
         )))
     }
 
+    /// The coupler's own state after a window (for a restart file; the participants' states
+    /// are saved by themselves).
+    pub fn save_state(&self) -> CouplerState {
+        CouplerState {
+            ex: self.ex.clone(),
+            window: self.window,
+            time: self.time,
+            steps: self.steps,
+            wall: self.wall,
+            monitor: self.monitor.clone(),
+            acc: self.implicit.acc.clone(),
+            iterations_total: self.implicit.total,
+        }
+    }
+
+    /// Returns to a state from [`Self::save_state`] of a coupler of the same scene.
+    pub fn load_state(&mut self, s: CouplerState) -> Result<()> {
+        let sizes = |e: &Exchange| {
+            [
+                e.aperture_start.len(),
+                e.aperture_end.len(),
+                e.edge_length.len(),
+                e.broken.len(),
+                e.pressure.len(),
+            ]
+        };
+        if sizes(&s.ex) != sizes(&self.ex) {
+            return Err(Error::Other(format!(
+                "the saved exchange has arrays of sizes {:?}, the scene's network {:?}",
+                sizes(&s.ex),
+                sizes(&self.ex)
+            )));
+        }
+        self.ex = s.ex;
+        self.window = s.window;
+        self.time = s.time;
+        self.steps = s.steps;
+        self.wall = s.wall;
+        self.monitor = s.monitor;
+        self.implicit.acc = s.acc;
+        self.implicit.total = s.iterations_total;
+        Ok(())
+    }
+
     /// Diagnostics of both participants.
     pub fn diagnostics(&self) -> Diagnostics {
         let d = self.solid.diagnostics();
@@ -400,7 +460,7 @@ fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
 /// Watches max |p_w − p_{w−1}|: growth by 2× in each of `WINDOWS` windows in a row while the
 /// change is above 10% of the pressure scale is a divergence (a physical transient does not
 /// double its increment for that long at that size).
-#[derive(Debug, Default)]
+#[derive(Debug, Default, Clone, serde::Serialize, serde::Deserialize)]
 struct PressureMonitor {
     last: Vec<f64>,
     last_change: f64,

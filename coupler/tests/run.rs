@@ -2,40 +2,11 @@
 //! thread counts, replay of both participants, detection of a perturbed participant, a run
 //! killed with SIGKILL and recovered, and the external-process fluid against the in-process one.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-const FDEM: &str = env!("CARGO_BIN_EXE_fdem");
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn scene() -> PathBuf {
-    root().join("scenes/coupled_small.toml")
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("fdem-run-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn fdem(args: &[&str]) -> Output {
-    let out = Command::new(FDEM).args(args).output().expect("run fdem");
-    out
-}
-
-fn ok(out: &Output) -> &Output {
-    assert!(
-        out.status.success(),
-        "fdem failed: {}\n{}",
-        String::from_utf8_lossy(&out.stderr),
-        String::from_utf8_lossy(&out.stdout)
-    );
-    out
-}
+use common::{fdem, implicit_scene, json, ok, root, scene, tmp, FDEM};
+use std::path::Path;
+use std::process::Command;
 
 fn run(dir: &Path, extra: &[&str]) {
     let s = scene();
@@ -49,10 +20,6 @@ fn run(dir: &Path, extra: &[&str]) {
     ];
     args.extend_from_slice(extra);
     ok(&fdem(&args));
-}
-
-fn json(out: &Output) -> serde_json::Value {
-    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
 }
 
 fn replay(log: &Path, who: &str, extra: &[&str]) -> (bool, serde_json::Value) {
@@ -310,18 +277,6 @@ fn an_unstable_coupling_stops_with_a_diagnosis_and_a_valid_log() {
             .any(|e| e.kind == fdem_coupler::log::EventKind::Diverged),
         "no diverged event in the last window"
     );
-}
-
-/// coupled_small with implicit coupling and the given acceleration.
-fn implicit_scene(dir: &Path, acc: &str) -> PathBuf {
-    let text = std::fs::read_to_string(scene()).unwrap().replacen(
-        "scheme = \"gauss-seidel\"",
-        &format!("scheme = \"implicit\"\nacceleration = \"{acc}\"\nmax_iterations = 60"),
-        1,
-    );
-    let s = dir.join(format!("implicit_{acc}.toml"));
-    std::fs::write(&s, text).unwrap();
-    s
 }
 
 #[test]

@@ -136,7 +136,7 @@ fn check_len(path: &Path, f: &Field, n: usize) -> Result<()> {
 }
 
 /// A `.pvd` collection: (time, part, file relative to the `.pvd`).
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Pvd {
     pub entries: Vec<(f64, usize, String)>,
 }

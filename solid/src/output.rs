@@ -18,6 +18,13 @@ pub struct Writer {
     count: usize,
 }
 
+/// What a [`Writer`] has written: the number of outputs and the `.pvd` entries.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Progress {
+    pub count: usize,
+    pub pvd: Pvd,
+}
+
 impl Writer {
     pub fn new(dir: &Path) -> Result<Writer> {
         std::fs::create_dir_all(dir).map_err(|e| fdem_scene::Error::io(dir, e))?;
@@ -26,6 +33,23 @@ impl Writer {
             pvd: Pvd::default(),
             count: 0,
         })
+    }
+
+    /// The files written so far (for a restart file).
+    pub fn progress(&self) -> Progress {
+        Progress {
+            count: self.count,
+            pvd: self.pvd.clone(),
+        }
+    }
+
+    /// A writer into `dir` that continues after the files of `p` (a restarted run): the next
+    /// output gets the next number and `solid.pvd` keeps the earlier entries.
+    pub fn resume(dir: &Path, p: Progress) -> Result<Writer> {
+        let mut w = Writer::new(dir)?;
+        w.count = p.count;
+        w.pvd = p.pvd;
+        Ok(w)
     }
 
     /// Writes the current state; returns the files written.

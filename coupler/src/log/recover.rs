@@ -2,16 +2,18 @@
 
 use super::json::{Event, EventKind};
 use super::reader::{complete_windows, fdem_metadata, read_file};
-use super::scan::{scan, Def};
+use super::scan::{scan, Def, Scan};
 use super::writer::{library, mcap_err, mcap_options, Sink};
 use super::{file_err, EVENT_TOPIC};
 use fdem_scene::{Error, Result};
 use mcap::records::MessageHeader;
-use mcap::Attachment;
+use mcap::{Attachment, Writer};
 use serde::Serialize;
 use std::borrow::Cow;
 use std::collections::BTreeSet;
 use std::path::Path;
+use std::sync::atomic::AtomicU64;
+use std::sync::Arc;
 
 /// What [`recover`] kept.
 #[derive(Debug, Clone, Serialize)]
@@ -55,6 +57,51 @@ pub fn recover(path: &Path, out: &Path) -> Result<RecoverReport> {
     let s = scan(&buf);
     let pre = s.prefix();
     let kept_windows = complete_windows(&s, pre.messages);
+    let (mut w, counter, kept) = rewrite(&s, kept_windows, out)?;
+    let e = |e| mcap_err(out, e);
+    let attachments_kept = s.attachments[..pre.attachments]
+        .iter()
+        .map(|a| a.name.clone())
+        .collect();
+    w.finish().map_err(e)?;
+    // No fsync: the input is still there if the machine goes down now.
+    w.into_inner()
+        .close(false)
+        .map_err(|err| Error::io(out, err))?;
+
+    let windows: BTreeSet<u32> = s.messages.iter().map(|m| m.sequence).collect();
+    Ok(RecoverReport {
+        input: path.display().to_string(),
+        output: out.display().to_string(),
+        windows_kept: kept_windows,
+        windows_dropped: windows
+            .iter()
+            .filter(|&&w| u64::from(w) >= kept_windows)
+            .count() as u64,
+        messages_kept: kept,
+        messages_dropped: s.messages.len() as u64 - kept,
+        attachments_kept,
+        metadata_kept: s.metadata[..pre.metadata]
+            .iter()
+            .any(|m| m.name == super::METADATA_NAME),
+        readable_bytes: pre.end,
+        input_size: s.file_size,
+        output_size: counter.load(std::sync::atomic::Ordering::Relaxed),
+        input_problems: s.problems,
+    })
+}
+
+/// A log writer that has written, byte for byte as the run's own writer did, the attachments,
+/// metadata, schemas and channels of `s` and the messages of its windows `0..windows` (each
+/// window's chunk flushed after its end-of-window marker): the writer's state is the one the
+/// run had after closing window `windows − 1` (what `fdem run --resume` continues from).
+/// Returns the writer, its byte counter and the number of messages written.
+pub(crate) fn rewrite(
+    s: &Scan,
+    windows: u64,
+    out: &Path,
+) -> Result<(Writer<Sink>, Arc<AtomicU64>, u64)> {
+    let pre = s.prefix();
     let profile = s
         .header
         .as_ref()
@@ -65,7 +112,7 @@ pub fn recover(path: &Path, out: &Path) -> Result<RecoverReport> {
         .as_ref()
         .map(|h| h.library.clone())
         .unwrap_or_else(library);
-    let meta = fdem_metadata(&s);
+    let meta = fdem_metadata(s);
     let level = meta
         .get("compression_level")
         .and_then(|l| l.parse::<i32>().ok())
@@ -76,7 +123,6 @@ pub fn recover(path: &Path, out: &Path) -> Result<RecoverReport> {
     let mut w = mcap_options(level, &profile, &lib)
         .create(sink)
         .map_err(e)?;
-    let mut attachments_kept = Vec::new();
     for a in &s.attachments[..pre.attachments] {
         w.attach(&Attachment {
             log_time: a.log_time,
@@ -86,7 +132,6 @@ pub fn recover(path: &Path, out: &Path) -> Result<RecoverReport> {
             data: Cow::Borrowed(&a.data),
         })
         .map_err(e)?;
-        attachments_kept.push(a.name.clone());
     }
     for m in &s.metadata[..pre.metadata] {
         w.write_metadata(m).map_err(e)?;
@@ -118,7 +163,7 @@ pub fn recover(path: &Path, out: &Path) -> Result<RecoverReport> {
         .map(|c| c.id);
     let mut kept = 0u64;
     for m in &s.messages[..pre.messages] {
-        if u64::from(m.sequence) >= kept_windows {
+        if u64::from(m.sequence) >= windows {
             continue;
         }
         w.write_to_known_channel(
@@ -139,30 +184,5 @@ pub fn recover(path: &Path, out: &Path) -> Result<RecoverReport> {
             w.flush().map_err(e)?;
         }
     }
-    w.finish().map_err(e)?;
-    // No fsync: the input is still there if the machine goes down now.
-    w.into_inner()
-        .close(false)
-        .map_err(|err| Error::io(out, err))?;
-
-    let windows: BTreeSet<u32> = s.messages.iter().map(|m| m.sequence).collect();
-    Ok(RecoverReport {
-        input: path.display().to_string(),
-        output: out.display().to_string(),
-        windows_kept: kept_windows,
-        windows_dropped: windows
-            .iter()
-            .filter(|&&w| u64::from(w) >= kept_windows)
-            .count() as u64,
-        messages_kept: kept,
-        messages_dropped: s.messages.len() as u64 - kept,
-        attachments_kept,
-        metadata_kept: s.metadata[..pre.metadata]
-            .iter()
-            .any(|m| m.name == super::METADATA_NAME),
-        readable_bytes: pre.end,
-        input_size: s.file_size,
-        output_size: counter.load(std::sync::atomic::Ordering::Relaxed),
-        input_problems: s.problems,
-    })
+    Ok((w, counter, kept))
 }

@@ -5,6 +5,9 @@ use super::json::{
     RESIDUAL_SCHEMA, TIMING_SCHEMA,
 };
 use super::proto::{encode_field, file_descriptor_set, FIELD_ARRAY_SCHEMA};
+use super::reader::{complete_windows, read_file};
+use super::recover::rewrite;
+use super::scan::scan;
 use super::{
     file_err, time_ns, Topic, DIAGNOSTICS_TOPIC, EVENT_TOPIC, LOG_FORMAT, METADATA_NAME,
     NETWORK_ATTACHMENT, RESIDUAL_TOPIC, SCENE_ATTACHMENT, TIMING_TOPIC,
@@ -278,6 +281,68 @@ impl LogWriter {
             open: None,
             last_closed: None,
         })
+    }
+
+    /// Continues the log at `path` after its window `windows − 1` (`fdem run --resume`): keeps
+    /// its attachments, metadata and windows `0..windows`, rewritten byte for byte as the run's
+    /// writer wrote them (into a temporary file renamed over `path`, so a failure leaves the
+    /// old log), and returns a writer in the state the run's writer had after that window.
+    /// Windows the killed run wrote after it are dropped: the resumed run writes them again.
+    pub fn resume(path: &Path, windows: u64) -> Result<LogWriter> {
+        let buf = read_file(path)?;
+        let s = scan(&buf);
+        let complete = complete_windows(&s, s.prefix().messages);
+        if complete < windows {
+            return Err(file_err(
+                path,
+                format!(
+                    "the log holds {complete} complete windows but the checkpoint continues \
+                     after window {}: it is not the log of this checkpoint",
+                    windows.saturating_sub(1)
+                ),
+            ));
+        }
+        let channel = |topic: &str| s.channels.values().find(|c| c.topic == topic).map(|c| c.id);
+        let required = |topic: &str| {
+            channel(topic).ok_or_else(|| file_err(path, format!("the log has no channel {topic}")))
+        };
+        let mut fields = [0u16; Topic::ALL.len()];
+        for (slot, topic) in fields.iter_mut().zip(Topic::ALL) {
+            *slot = required(topic.name())?;
+        }
+        let ids = ChannelIds {
+            fields,
+            event: required(EVENT_TOPIC)?,
+            residual: required(RESIDUAL_TOPIC)?,
+            diagnostics: required(DIAGNOSTICS_TOPIC)?,
+            timing: channel(TIMING_TOPIC),
+        };
+        let mut tmp = path.as_os_str().to_owned();
+        tmp.push(".resume");
+        let tmp = PathBuf::from(tmp);
+        let (w, counter, _) = rewrite(&s, windows, &tmp)?;
+        let mut log = LogWriter {
+            path: tmp.clone(),
+            w: Some(w),
+            ids,
+            counter,
+            buf: Vec::new(),
+            next_window: windows,
+            open: None,
+            last_closed: None,
+        };
+        log.sync()?;
+        std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))?;
+        log.path = path.to_path_buf();
+        Ok(log)
+    }
+
+    /// Puts the windows closed so far on disk (fsync), e.g. before a checkpoint that counts on
+    /// them.
+    pub fn sync(&self) -> Result<()> {
+        File::open(&self.path)
+            .and_then(|f| f.sync_data())
+            .map_err(|e| Error::io(&self.path, e))
     }
 
     /// The log file.

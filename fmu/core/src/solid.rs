@@ -263,6 +263,7 @@ impl Model for SolidModel {
     }
 
     fn set_state(&mut self, s: &SolidState, inputs: &Inputs) -> Result<(), String> {
+        self.solver.check_snapshot(s).map_err(|e| e.to_string())?;
         if inputs.bool(VR_KEEP_BROKEN).first() == Some(&true) {
             self.solver.restore_keeping_breaks(s);
         } else {

@@ -215,7 +215,34 @@ impl SolidSolver {
             contact: self.contact.as_ref().map(|c| Box::new(c.snapshot())),
             time: self.time,
             steps: self.steps,
+            last: self.last,
+            monitor: self.monitor.clone(),
         }
+    }
+
+    /// Whether `s` has this solver's sizes (a snapshot read from a file may come from another
+    /// scene; [`Self::restore`] needs matching sizes).
+    pub fn check_snapshot(&self, s: &Snapshot) -> Result<()> {
+        let ours = [
+            self.x.len(),
+            self.v.len(),
+            self.joints.broken.len(),
+            self.joints.damage.len(),
+            self.joints.slip_pl.len(),
+        ];
+        let theirs = [
+            s.x.len(),
+            s.v.len(),
+            s.broken.len(),
+            s.damage.len(),
+            s.slip_pl.len(),
+        ];
+        if ours != theirs {
+            return Err(Error::Other(format!(
+                "solid state of another model: (positions, velocities, broken, damage, slip) sizes {theirs:?}, this model's {ours:?}"
+            )));
+        }
+        Ok(())
     }
 
     /// Restores a state saved by [`Self::snapshot`] of this solver.
@@ -234,6 +261,8 @@ impl SolidSolver {
         }
         self.time = s.time;
         self.steps = s.steps;
+        self.last = s.last;
+        self.monitor = s.monitor.clone();
     }
 
     /// Restores `s` but keeps broken the joints that are broken now (with their current

@@ -70,6 +70,20 @@ pub struct Snapshot {
     contact: Option<Box<crate::contact::ContactSnapshot>>,
     time: f64,
     steps: u64,
+    /// Sums of the last step (kinetic energy, residual) and the divergence monitor: a run
+    /// restarted from the snapshot reports and checks exactly as the uninterrupted one.
+    #[serde(default)]
+    last: Partial,
+    #[serde(default)]
+    monitor: Monitor,
+}
+
+impl Snapshot {
+    /// Whether the snapshot holds all of the state once serialised (not in contact mode
+    /// "full", whose detector and friction state are skipped).
+    pub fn serialisable(&self) -> bool {
+        self.contact.is_none()
+    }
 }
 
 /// Per-chunk sums of the node pass: [kinetic energy, |residual|² on free dofs, force scale²
@@ -149,7 +163,7 @@ pub struct SolidSolver {
 
 /// Divergence detection: kinetic energy growing by more than 10× per check window, five windows
 /// in a row, is an instability (a physical transient grows polynomially, not exponentially).
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 struct Monitor {
     last_ke: f64,
     growth_windows: u32,

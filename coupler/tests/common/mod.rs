@@ -1,0 +1,53 @@
+//! Helpers of the tests that run the `fdem` executable (`run.rs`, `checkpoint.rs`).
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+pub const FDEM: &str = env!("CARGO_BIN_EXE_fdem");
+
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+pub fn scene() -> PathBuf {
+    root().join("scenes/coupled_small.toml")
+}
+
+pub fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("fdem-run-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+pub fn fdem(args: &[&str]) -> Output {
+    let out = Command::new(FDEM).args(args).output().expect("run fdem");
+    out
+}
+
+pub fn ok(out: &Output) -> &Output {
+    assert!(
+        out.status.success(),
+        "fdem failed: {}\n{}",
+        String::from_utf8_lossy(&out.stderr),
+        String::from_utf8_lossy(&out.stdout)
+    );
+    out
+}
+
+pub fn json(out: &Output) -> serde_json::Value {
+    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
+}
+
+/// coupled_small with implicit coupling and the given acceleration.
+pub fn implicit_scene(dir: &Path, acc: &str) -> PathBuf {
+    let text = std::fs::read_to_string(scene()).unwrap().replacen(
+        "scheme = \"gauss-seidel\"",
+        &format!("scheme = \"implicit\"\nacceleration = \"{acc}\"\nmax_iterations = 60"),
+        1,
+    );
+    let s = dir.join(format!("implicit_{acc}.toml"));
+    std::fs::write(&s, text).unwrap();
+    s
+}
