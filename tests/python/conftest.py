@@ -5,15 +5,14 @@ import subprocess
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
+FDEM_BIN = os.environ.get("FDEM_BIN", str(ROOT / "target" / "release" / "fdem"))
 
 
 @pytest.fixture(scope="session")
 def fdem():
     """Runs the fdem binary (built by tests/run) and returns the CompletedProcess."""
-    binary = os.environ.get("FDEM_BIN", str(ROOT / "target" / "release" / "fdem"))
-
     def run(*args, check=True):
-        proc = subprocess.run([binary, *map(str, args)], cwd=ROOT, capture_output=True, text=True)
+        proc = subprocess.run([FDEM_BIN, *map(str, args)], cwd=ROOT, capture_output=True, text=True)
         if check and proc.returncode != 0:
             raise AssertionError(f"fdem {' '.join(map(str, args))} failed ({proc.returncode}):\n{proc.stderr}")
         return proc

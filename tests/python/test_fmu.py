@@ -26,13 +26,6 @@ SYNC = 5  # coupled_small's [coupling] sync_steps
 STEPS = 300
 
 
-@pytest.fixture(scope="module")
-def fmus(tmp_path_factory):
-    out = tmp_path_factory.mktemp("fmus")
-    subprocess.run([FDEM, "fmu", str(SCENE), "--out", str(out)], check=True)
-    return out
-
-
 class Fmu:
     """One FMU instance with numpy-buffer access to its variables by name."""
 
@@ -137,34 +130,34 @@ class Master:
         return out
 
 
-def test_validate_both_fmus(fmus):
+def test_validate_both_fmus(small_fmus):
     for name in ("solid", "fluid"):
-        problems = validate_fmu(str(fmus / f"{name}.fmu"))
+        problems = validate_fmu(str(small_fmus / f"{name}.fmu"))
         assert problems == [], f"{name}.fmu: {problems}"
 
 
-def test_structural_parameters_start_at_the_scene_sizes(fmus, tmp_path):
+def test_structural_parameters_start_at_the_scene_sizes(small_fmus, tmp_path):
     net = tmp_path / "net.json"
     subprocess.run([FDEM, "network", str(SCENE), "--out", str(net)], check=True)
     import json
 
     n = json.loads(net.read_text())
     for name in ("solid", "fluid"):
-        md = read_model_description(str(fmus / f"{name}.fmu"))
+        md = read_model_description(str(small_fmus / f"{name}.fmu"))
         start = {v.name: v.start for v in md.modelVariables}
         assert int(start["n_edges"]) == n["n_edges"]
         assert int(start["n_nodes"]) == n["n_nodes"]
         assert start["scene"] == "coupled_small.toml"
 
 
-def test_python_master_matches_fdem_run_bit_for_bit(fmus, tmp_path):
+def test_python_master_matches_fdem_run_bit_for_bit(small_fmus, tmp_path):
     out = tmp_path / "run"
     subprocess.run([FDEM, "run", str(SCENE), "--out", str(out), "--max-steps", str(STEPS),
                     "--quiet", "--no-timing"], check=True)
     log = out / "coupling.mcap"
     logged = {t: read_log.read(log, f"/{'fluid' if t == 'pressure' else 'solid'}/{t}")
               for t in ("aperture_start", "aperture_end", "edge_length", "broken", "pressure")}
-    solid, fluid = Fmu(fmus / "solid.fmu", "solid"), Fmu(fmus / "fluid.fmu", "fluid")
+    solid, fluid = Fmu(small_fmus / "solid.fmu", "solid"), Fmu(small_fmus / "fluid.fmu", "fluid")
     m = Master(solid, fluid)
     # Window 0: the initial outputs.
     assert np.array_equal(m.p, logged["pressure"][0]["values"])
@@ -186,8 +179,8 @@ def test_python_master_matches_fdem_run_bit_for_bit(fmus, tmp_path):
     fluid.free()
 
 
-def test_fmu_state_rollback_reproduces_a_window(fmus):
-    solid, fluid = Fmu(fmus / "solid.fmu", "solid"), Fmu(fmus / "fluid.fmu", "fluid")
+def test_fmu_state_rollback_reproduces_a_window(small_fmus):
+    solid, fluid = Fmu(small_fmus / "solid.fmu", "solid"), Fmu(small_fmus / "fluid.fmu", "fluid")
     m = Master(solid, fluid)
     for _ in range(20):
         m.window()
@@ -207,8 +200,8 @@ def test_fmu_state_rollback_reproduces_a_window(fmus):
     fluid.free()
 
 
-def test_serialised_state_continues_identically_in_a_new_instance(fmus):
-    solid, fluid = Fmu(fmus / "solid.fmu", "solid"), Fmu(fmus / "fluid.fmu", "fluid")
+def test_serialised_state_continues_identically_in_a_new_instance(small_fmus):
+    solid, fluid = Fmu(small_fmus / "solid.fmu", "solid"), Fmu(small_fmus / "fluid.fmu", "fluid")
     m = Master(solid, fluid)
     for _ in range(30):
         m.window()
@@ -221,8 +214,8 @@ def test_serialised_state_continues_identically_in_a_new_instance(fmus):
     t, p = m.t, m.p.copy()
     reference = [m.window() for _ in range(10)]
 
-    solid2 = Fmu(fmus / "solid.fmu", "solid2", unzipdir=solid.unzipdir)
-    fluid2 = Fmu(fmus / "fluid.fmu", "fluid2", unzipdir=fluid.unzipdir)
+    solid2 = Fmu(small_fmus / "solid.fmu", "solid2", unzipdir=solid.unzipdir)
+    fluid2 = Fmu(small_fmus / "fluid.fmu", "fluid2", unzipdir=fluid.unzipdir)
     for x, b in ((solid2, blobs[0]), (fluid2, blobs[1])):
         st = x.slave.deserializeFMUState(b)
         x.slave.setFMUState(st)
@@ -336,10 +329,10 @@ print("MESSAGES=" + " | ".join(msgs))
 
 
 @pytest.mark.parametrize("name", ["solid", "fluid"])
-def test_misuse_returns_fmi3error_and_never_crashes(fmus, tmp_path, name):
+def test_misuse_returns_fmi3error_and_never_crashes(small_fmus, tmp_path, name):
     script = tmp_path / "misuse.py"
     script.write_text(textwrap.dedent(MISUSE))
-    proc = subprocess.run([sys.executable, str(script), str(fmus / f"{name}.fmu")],
+    proc = subprocess.run([sys.executable, str(script), str(small_fmus / f"{name}.fmu")],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     res = dict(line.split("=", 1) for line in proc.stdout.splitlines() if "=" in line)

@@ -67,6 +67,22 @@ struct Envelope<S> {
     saved: Saved<S>,
 }
 
+/// `n` values of all-zero bytes (0.0, false) from a fallible, lazily zeroed allocation; `None`
+/// when the memory cannot be had.
+fn zeroed<T: Copy>(n: usize) -> Option<Vec<T>> {
+    if n == 0 {
+        return Some(Vec::new());
+    }
+    let layout = std::alloc::Layout::array::<T>(n).ok()?;
+    // SAFETY: a non-zero size layout; a non-null result is an allocation of the global
+    // allocator with exactly this layout, all zero bytes, which are valid f64 and bool values.
+    let p = unsafe { std::alloc::alloc_zeroed(layout) } as *mut T;
+    if p.is_null() {
+        return None;
+    }
+    Some(unsafe { Vec::from_raw_parts(p, n, n) })
+}
+
 fn c_str(p: fmi3String) -> Option<String> {
     if p.is_null() {
         None
@@ -125,21 +141,29 @@ impl<M: Model> Instance<M> {
     }
 
     /// Input arrays at their start values (zeros / false), sized by the structural parameters.
-    fn reset_inputs(&mut self) {
+    /// Sizes no memory can hold are an error (an infallible allocation would abort the host).
+    fn reset_inputs(&mut self) -> Result<(), String> {
         let mut inputs = Inputs::default();
         for v in self.vars.iter().filter(|v| v.causality == Causality::Input) {
             let n = self.count(v);
+            let none = || {
+                format!(
+                    "cannot allocate {n} values for input {} (n_edges = {}, n_nodes = {}): set the structural parameters to the scene's sizes",
+                    v.name, self.n_edges, self.n_nodes
+                )
+            };
             match v.kind {
                 Kind::Float64 => {
-                    inputs.f64.insert(v.vr, vec![0.0; n]);
+                    inputs.f64.insert(v.vr, zeroed(n).ok_or_else(none)?);
                 }
                 Kind::Boolean => {
-                    inputs.bool.insert(v.vr, vec![false; n]);
+                    inputs.bool.insert(v.vr, zeroed(n).ok_or_else(none)?);
                 }
                 _ => {}
             }
         }
         self.inputs = inputs;
+        Ok(())
     }
 
     /// The scene file: absolute, or relative to the resources.
@@ -356,7 +380,13 @@ fn start_values<M: Model>(inst: &mut Instance<M>) {
     inst.scene = CString::new(scene).unwrap_or_default();
     inst.time = 0.0;
     inst.model = None;
-    inst.reset_inputs();
+    if let Err(e) = inst.reset_inputs() {
+        // Sizes of a damaged start file: start from zero sizes.
+        inst.log(WARNING, &format!("{}: {e}", inst.name));
+        inst.n_edges = 0;
+        inst.n_nodes = 0;
+        inst.inputs = Inputs::default();
+    }
 }
 
 pub fn free_instance<M: Model>(instance: fmi3Instance) {
@@ -457,7 +487,9 @@ pub fn exit_configuration_mode<M: Model>(instance: fmi3Instance) -> fmi3Status {
         ) {
             return s;
         }
-        inst.reset_inputs();
+        if let Err(e) = inst.reset_inputs() {
+            return inst.error(format!("fmi3ExitConfigurationMode: {e}"));
+        }
         inst.state = Lifecycle::Instantiated;
         OK
     })
@@ -804,13 +836,25 @@ pub fn set<M: Model, T: Value>(
             match v.causality {
                 Causality::StructuralParameter => {
                     let x = s[0].to_u64();
+                    // Network indices are 32-bit: no scene has more edges or nodes.
+                    if x > u64::from(u32::MAX) {
+                        return inst.error(format!(
+                            "{call}: {} = {x} exceeds 2^32 − 1 (network sizes are 32-bit)",
+                            v.name
+                        ));
+                    }
+                    let old = (inst.n_edges, inst.n_nodes);
                     if v.vr == VR_N_EDGES {
                         inst.n_edges = x;
                     } else {
                         inst.n_nodes = x;
                     }
                     inst.model = None;
-                    inst.reset_inputs();
+                    if let Err(e) = inst.reset_inputs() {
+                        (inst.n_edges, inst.n_nodes) = old;
+                        let _ = inst.reset_inputs();
+                        return inst.error(format!("{call}: {e}"));
+                    }
                 }
                 _ => {
                     if let Err(e) = T::set_input(&mut inst.inputs, v.vr, s) {
