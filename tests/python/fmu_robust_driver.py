@@ -104,10 +104,15 @@ def fail_step(inst):
 
 def valid_inputs(inst):
     """Inputs a doStep accepts (the start values, zeros, are not: the fluid needs lengths > 0
-    on its wells)."""
+    on its wells, the lumped fluid a wetted volume)."""
     ne, nn = sizes(inst)
     for name in INPUTS:
         v = VARS[name]
+        if v.type == "Boolean":  # every edge open: the lumped fluid needs a wetted volume
+            k = count(name, ne, nn)
+            b = (ctypes.c_bool * k)(*([True] * k))
+            vrs = (ctypes.c_uint32 * 1)(v.valueReference)
+            assert lib.fmi3SetBoolean(inst, ctypes.cast(vrs, ctypes.c_void_p), 1, ctypes.cast(b, ctypes.c_void_p), k) == OK, messages[-1:]
         if v.type != "Float64":
             continue
         k = count(name, ne, nn)

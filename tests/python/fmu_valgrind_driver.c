@@ -3,11 +3,11 @@
  * deserialises / sets / frees FMU states, makes a few refused calls (error paths and logging),
  * terminates and frees. Exit status: 0 when every call that must succeed did.
  *
- *   fmu_valgrind_driver LIB RESOURCES TOKEN OUT_VR STEP IN_VR:SIZE:VALUE...
+ *   fmu_valgrind_driver LIB RESOURCES TOKEN OUT_VR STEP IN_VR:SIZE:VALUE... [BIN_VR:SIZE...]
  *
  * OUT_VR: a Float64 output sized by n_edges or n_nodes ("7:e" / "7:n"); STEP: "dt:VR" (the
  * solid's dt output) or a step in seconds; each input: value reference, size "e" / "n" and the
- * value it is set to. Built against the vendored headers in fmu/core/c/. */
+ * value it is set to; a Boolean input ("B13:e") is set true everywhere. Built against the vendored headers in fmu/core/c/. */
 #include <dlfcn.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -64,6 +64,7 @@ int main(int argc, char **argv) {
     LOAD(fmi3GetUInt64)
     LOAD(fmi3GetFloat64)
     LOAD(fmi3SetFloat64)
+    LOAD(fmi3SetBoolean)
     LOAD(fmi3DoStep)
     LOAD(fmi3GetFMUState)
     LOAD(fmi3SetFMUState)
@@ -108,6 +109,20 @@ int main(int argc, char **argv) {
             unsigned vr;
             char kind;
             double value;
+            if (argv[a][0] == 'B') { /* a Boolean input, set true everywhere */
+                if (sscanf(argv[a], "B%u:%c", &vr, &kind) != 2) {
+                    fprintf(stderr, "bad input argument %s\n", argv[a]);
+                    return 2;
+                }
+                size_t n = kind == 'e' ? sizes[0] : sizes[1];
+                fmi3Boolean *b = malloc(n * sizeof(fmi3Boolean));
+                for (size_t i = 0; i < n; i++) b[i] = fmi3True;
+                fmi3ValueReference v = vr;
+                fmi3Status s = fmi3SetBoolean(inst, &v, 1, b, n);
+                free(b);
+                MUST(s);
+                continue;
+            }
             if (sscanf(argv[a], "%u:%c:%lf", &vr, &kind, &value) != 3) {
                 fprintf(stderr, "bad input argument %s\n", argv[a]);
                 return 2;

@@ -1,4 +1,4 @@
-"""Robustness of both FMUs' C ABI (docs/reliability.md):
+"""Robustness of the FMUs' C ABI (solid, fluid and lumped; docs/reliability.md):
 
 - every fmi3* function of fmi3FunctionTypes.h (checked against the library's exports) called in
   every lifecycle state, with NULL for each pointer argument and with out-of-range values, in a
@@ -34,7 +34,7 @@ def check(status, expected):
     }[expected]
 
 
-@pytest.mark.parametrize("name", ["solid", "fluid"])
+@pytest.mark.parametrize("name", ["solid", "fluid", "lumped"])
 def test_every_fmi3_function_survives_misuse(small_fmus, tmp_path, name):
     proc = subprocess.run(
         [sys.executable, str(HERE / "fmu_robust_driver.py"), str(small_fmus / f"{name}.fmu"),
@@ -81,15 +81,18 @@ def fmu_arguments(small_fmus, tmp_path, name):
     out = next(v for v in md.modelVariables if v.causality == "output" and v.type == "Float64" and v.dimensions)
     step = f"dt:{vr['dt'].valueReference}" if "dt" in vr else "1e-6"
     values = {"pressure": 0.0, "aperture_start": 1e-5, "aperture_end": 1e-5, "edge_length": 0.1}
-    inputs = [f"{v.valueReference}:{dim(v)}:{values[v.name]}" for v in md.modelVariables
-              if v.causality == "input" and v.type == "Float64"]
+    # Array inputs (scalar ones such as the solid's dt_in keep their start values); every edge
+    # open, so the lumped fluid has a wetted volume.
+    arrays = [v for v in md.modelVariables if v.causality == "input" and v.dimensions]
+    inputs = [f"{v.valueReference}:{dim(v)}:{values[v.name]}" for v in arrays if v.type == "Float64"]
+    inputs += [f"B{v.valueReference}:{dim(v)}" for v in arrays if v.type == "Boolean"]
     lib = d / "binaries" / "x86_64-linux" / f"{md.coSimulation.modelIdentifier}.so"
     return [str(lib), f"{d}/resources/", md.guid, f"{out.valueReference}:{dim(out)}", step, *inputs]
 
 
 @pytest.mark.skipif(shutil.which("valgrind") is None or shutil.which("gcc") is None,
                     reason="needs valgrind and gcc")
-@pytest.mark.parametrize("name", ["solid", "fluid"])
+@pytest.mark.parametrize("name", ["solid", "fluid", "lumped"])
 def test_valgrind_finds_no_memory_errors_or_leaks(small_fmus, tmp_path, name):
     exe = tmp_path / "fmu_valgrind_driver"
     subprocess.run(["gcc", "-O1", "-g", "-Wall", "-Wextra", "-Werror", f"-I{HEADERS}", "-o", str(exe),
