@@ -565,6 +565,7 @@ fn truncated_logs_are_detected_and_recovered() {
     cuts.dedup();
     let cut_path = d.join("cut.mcap");
     let out = d.join("recovered.mcap");
+    let mut windows_recovered = 0;
     for &c in &cuts {
         put(&cut_path, &full[..c]);
         let _ = std::fs::remove_file(&out);
@@ -582,6 +583,7 @@ fn truncated_logs_are_detected_and_recovered() {
         if expect > 0 {
             assert_eq!(recovered, reference[expect as usize], "cut at {c}");
         }
+        windows_recovered += expect;
         if expect > 0 {
             let r = LogReader::open(&out).unwrap();
             assert_eq!(r.windows().len() as u64, expect);
@@ -599,6 +601,15 @@ fn truncated_logs_are_detected_and_recovered() {
     let rr = recover(&cut_path, &out).unwrap();
     assert_eq!(rr.windows_kept, 20);
     assert_eq!(std::fs::read(&out).unwrap(), full);
+    // The figures of docs/reliability.md (cargo test --test log -- --nocapture).
+    println!(
+        "truncation: {} cut offsets of a {}-byte, 20-window log: every cut detected, every \
+         complete window before it recovered ({windows_recovered} windows in all), each \
+         recovered log byte-identical to the log written with only those windows; summary \
+         cut off: 20 of 20 windows recovered, byte-identical",
+        cuts.len(),
+        full.len()
+    );
 
     // A footer that says there is no summary.
     let mut no_summary = full[..data_end].to_vec();
@@ -688,6 +699,9 @@ fn every_single_byte_flip_is_detected_and_survived() {
     let offsets = (0..head)
         .chain((head..tail).step_by(7))
         .chain(tail..full.len());
+    // Flips, windows kept in all, flips in the head, windows complete before the flipped byte
+    // that recovery lost (must stay 0).
+    let (mut flips, mut kept, mut in_head, mut lost_early) = (0, 0, 0, 0u64);
     for at in offsets {
         let mut bad = full.clone();
         bad[at] ^= 0xA5;
@@ -705,7 +719,19 @@ fn every_single_byte_flip_is_detected_and_survived() {
         );
         let rd = doctor(&out).unwrap();
         assert!(rd.ok, "flip at {at}: recovered log: {:?}", rd.problems);
+        flips += 1;
+        kept += rr.windows_kept;
+        in_head += usize::from(at < head);
+        lost_early += before.min(3).saturating_sub(rr.windows_kept);
     }
+    println!(
+        "byte flips: {flips} offsets of a {}-byte, 3-window log ({in_head} in the head before \
+         window 0's chunk): {flips} detected by doctor, {flips} recovered to a valid log; \
+         {kept} of {} windows kept; windows complete before the flipped byte and lost: \
+         {lost_early}",
+        full.len(),
+        3 * flips
+    );
 }
 
 /// Bytes and write time per window for 200k-value arrays (`--ignored`, release build).
