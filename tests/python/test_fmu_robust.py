@@ -102,7 +102,8 @@ def test_valgrind_finds_no_memory_errors_or_leaks(small_fmus, tmp_path, name):
         ["valgrind", "--leak-check=full", "--errors-for-leak-kinds=definite,indirect,possible",
          "--error-exitcode=99", str(exe), *args],
         capture_output=True, text=True, timeout=600)
-    summary = [line for line in proc.stderr.splitlines() if "ERROR SUMMARY" in line or "lost:" in line]
+    summary = [line for line in proc.stderr.splitlines()
+               if "ERROR SUMMARY" in line or "lost:" in line or "reachable:" in line or "no leaks are possible" in line]
     assert proc.returncode == 0, proc.stdout + proc.stderr[-4000:]
     assert "ERROR SUMMARY: 0 errors" in proc.stderr, proc.stderr[-4000:]
     print(f"\n{name}: {proc.stdout.strip()}; " + "; ".join(s.split("== ")[-1].strip() for s in summary))
