@@ -291,6 +291,14 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
     let scene_sha256 = checkpoint::sha256(model.scene.text.as_bytes());
 
     let bar = progress(opts.quiet, end_time.is_some(), step_budget);
+    // Position: ‰ of the end time, or steps; a resumed run starts where its checkpoint was.
+    let position = |c: &Coupler| match end_time {
+        Some(e) => (1000.0 * c.time / e).min(1000.0) as u64,
+        None => c.steps,
+    };
+    bar.set_position(position(&c));
+    // The ETA from the rate of this session only (not the jump to the resumed position).
+    bar.reset_eta();
     let t_loop = Instant::now();
     let steps0 = c.steps;
     loop {
@@ -371,11 +379,7 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
             )?;
         }
         let d = c.diagnostics();
-        let pos = match end_time {
-            Some(e) => (1000.0 * c.time / e).min(1000.0) as u64,
-            None => c.steps,
-        };
-        bar.set_position(pos);
+        bar.set_position(position(&c));
         bar.set_message(format!(
             "t = {:.4e} s, {:.0} steps/s, broken {}, p_inj = {:.3e} Pa",
             c.time,
