@@ -87,7 +87,8 @@ fn kill_and_resume(dir: &Path, scene: &Path, extra: &[&str], seed: u64) -> (u64,
         .unwrap());
     let log_name = "coupling.mcap";
     let full = std::fs::metadata(whole.join(log_name)).unwrap().len();
-    let target = (full as f64 * (0.05 + 0.9 * uniform(seed))) as u64;
+    // Not too close to the end: the run must still be going when the poll sees the target.
+    let target = (full as f64 * (0.05 + 0.85 * uniform(seed))) as u64;
     println!("kill seed = {seed}: SIGKILL once the log has {target} of {full} bytes");
 
     let mut child = Command::new(FDEM)
