@@ -11,6 +11,7 @@ Before each call it prints `BEGIN <case>` (flushed), after it `CASE <case> <stat
 """
 
 import ctypes
+import os
 import re
 import subprocess
 import sys
@@ -21,7 +22,7 @@ OK, WARNING, DISCARD, ERROR, FATAL = range(5)
 FMU_PATH, HEADER = sys.argv[1], sys.argv[2]
 md = read_model_description(FMU_PATH)
 MID = md.coSimulation.modelIdentifier
-UNZIP = extract(FMU_PATH)
+UNZIP = extract(FMU_PATH, unzipdir=os.path.join(os.getcwd(), f"{MID}_unzipped"))  # in the test's tmp folder
 SO = f"{UNZIP}/binaries/x86_64-linux/{MID}.so"
 lib = ctypes.CDLL(SO)
 RESOURCES = f"{UNZIP}/resources/".encode()
