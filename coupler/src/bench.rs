@@ -2,7 +2,9 @@
 //! and an external fluid model (lumped.fmu) swapped in for the network model.
 
 use crate::backend::Backend;
+use crate::kgd::{self, closed_form::Fracture, Problem};
 use crate::log::{LogReader, Topic};
+use crate::participant::Exchange;
 use crate::run::{run, RunOptions, RunSummary};
 use fdem_plot::{save_png, Plot, Series, Style};
 use fdem_scene::report::{Case, CaseOptions, Report, Row};
@@ -103,18 +105,14 @@ fn fmu_overhead(opts: &CaseOptions) -> Result<Report> {
 
 const COMPARE_SCENE: &str = "kgd_toughness.toml";
 
-/// One fluid model's history: per window (t1, injection pressure, wetted length, inlet
-/// aperture).
+/// One fluid model's history: per logged window, t1 and the fracture measured as the KGD
+/// verification does ([`kgd::measure`]: half-length, inlet aperture, inlet net pressure).
 struct History {
     t: Vec<f64>,
-    p: Vec<f64>,
-    wetted: Vec<f64>,
-    w0: Vec<f64>,
+    f: Vec<Fracture>,
 }
 
-/// Reads a run's history from its log; the inlet aperture is the largest aperture at the
-/// injection node (the fracture mouth).
-fn history(log: &Path, model: &Model) -> Result<History> {
+fn history(log: &Path, model: &Model, problem: &Problem) -> Result<History> {
     let reader = LogReader::open(log)?;
     let inlet = model
         .scene
@@ -123,57 +121,44 @@ fn history(log: &Path, model: &Model) -> Result<History> {
         .first()
         .and_then(|i| i.point)
         .and_then(|p| model.network.nearest_node(p))
-        .map(|(n, _)| n)
-        .ok_or_else(|| {
-            Error::Other(format!(
-                "{}: no point injection to compare at",
-                model.scene.path.display()
-            ))
-        })?;
-    let ends: Vec<(usize, bool)> = model
-        .network
-        .edge_nodes
-        .iter()
-        .enumerate()
-        .filter_map(|(e, &[a, b])| (a == inlet || b == inlet).then_some((e, a == inlet)))
-        .collect();
+        .map(|(n, _)| n as usize)
+        .ok_or_else(|| Error::Other("no point injection to compare at".into()))?;
     let mut h = History {
         t: vec![],
-        p: vec![],
-        wetted: vec![],
-        w0: vec![],
+        f: vec![],
     };
     for w in reader
         .windows()
         .iter()
         .filter(|w| w.complete && w.index > 0)
     {
-        let (Some(d), Some(a0), Some(a1)) = (
-            &w.diagnostics,
-            w.fields.get(&Topic::ApertureStart),
-            w.fields.get(&Topic::ApertureEnd),
-        ) else {
-            continue;
+        let get = |t: Topic| w.fields.get(&t).cloned().unwrap_or_default();
+        let ex = Exchange {
+            aperture_start: get(Topic::ApertureStart),
+            aperture_end: get(Topic::ApertureEnd),
+            edge_length: get(Topic::EdgeLength),
+            broken: get(Topic::Broken).iter().map(|&b| b != 0.0).collect(),
+            pressure: get(Topic::Pressure),
         };
+        let mut f = kgd::measure(&model.network, &ex, inlet, problem.wings);
+        f.p0 -= problem.confining;
         h.t.push(w.t1);
-        h.p.push(d.injection_pressure.unwrap_or(0.0));
-        h.wetted.push(d.wetted_length.unwrap_or(0.0));
-        h.w0.push(
-            ends.iter()
-                .map(|&(e, first)| if first { a0[e] } else { a1[e] })
-                .fold(0.0, f64::max),
-        );
+        h.f.push(f);
     }
     Ok(h)
 }
 
-/// The value of `v` at the first window ending at or after `t`.
-fn at(h: &History, v: &[f64], t: f64) -> f64 {
+/// The fracture at the first window ending at or after `t`.
+fn at(h: &History, t: f64) -> Fracture {
     let i =
         h.t.iter()
             .position(|&x| x >= t)
             .unwrap_or(h.t.len().saturating_sub(1));
-    v.get(i).copied().unwrap_or(f64::NAN)
+    h.f.get(i).copied().unwrap_or(Fracture {
+        l: f64::NAN,
+        w0: f64::NAN,
+        p0: f64::NAN,
+    })
 }
 
 fn lumped_vs_network(opts: &CaseOptions) -> Result<Report> {
@@ -184,12 +169,18 @@ fn lumped_vs_network(opts: &CaseOptions) -> Result<Report> {
     )
 }
 
-/// Runs `scene` with the network fluid (in-process) and with lumped.fmu; rows at one third,
-/// two thirds and the end of the run with both models' values and their relative difference.
+/// Runs a KGD scene with the network fluid (in-process) and with lumped.fmu; rows at one
+/// third, two thirds and the end of the run with both models' L, w₀, p₀ (net), the closed
+/// form of the toughness regime, and the models' relative differences; one PNG per quantity.
 pub fn compare_fluids(scene: &Path, out: &Path, threads: usize) -> Result<Report> {
     let model = Model::load(scene)?;
+    let problem = Problem::of(&model)?;
     let name = model.scene.name();
-    let dir = out.join(format!("lumped-vs-network-{name}"));
+    // The runs (logs of 10⁵ windows) go to a scratch folder; only the plots to `out`.
+    let dir = std::env::temp_dir().join(format!(
+        "fdem-lumped-vs-network-{name}-{}",
+        std::process::id()
+    ));
     package(scene, &dir.join("fmus"))?;
     let base = RunOptions {
         scene: scene.to_path_buf(),
@@ -212,73 +203,77 @@ pub fn compare_fluids(scene: &Path, out: &Path, threads: usize) -> Result<Report
         };
         let s = run(&o)?;
         wall.push(s.wall_s);
-        runs.push(history(&dir.join(label).join("coupling.mcap"), &model)?);
+        runs.push(history(
+            &dir.join(label).join("coupling.mcap"),
+            &model,
+            &problem,
+        )?);
     }
     let (net, lum) = (&runs[0], &runs[1]);
-    let end = net.t.last().copied().unwrap_or(0.0);
     let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(f64::MIN_POSITIVE);
     let mut rows = vec![];
-    for t in [end / 3.0, 2.0 * end / 3.0, end] {
-        let (pn, pl) = (at(net, &net.p, t), at(lum, &lum.p, t));
-        let (ln, ll) = (at(net, &net.wetted, t), at(lum, &lum.wetted, t));
-        let (wn, wl) = (at(net, &net.w0, t), at(lum, &lum.w0, t));
-        rows.push(
-            Row::new()
-                .param("scene", name.as_str())
-                .param("t", t)
-                .metric("p_network", pn)
-                .metric("p_lumped", pl)
-                .metric("p_rel_diff", rel(pl, pn))
-                .metric("wetted_network", ln)
-                .metric("wetted_lumped", ll)
-                .metric("wetted_rel_diff", rel(ll, ln))
-                .metric("w0_network", wn)
-                .metric("w0_lumped", wl)
-                .metric("w0_rel_diff", rel(wl, wn))
-                .wall(wall[0] + wall[1]),
-        );
+    for t in [problem.end / 3.0, 2.0 * problem.end / 3.0, problem.end] {
+        let (n, l) = (at(net, t), at(lum, t));
+        let e = problem.groups.toughness(t);
+        let mut row = Row::new().param("scene", name.as_str()).param("t", t);
+        for (q, a, b, x) in [
+            ("L", n.l, l.l, e.l),
+            ("w0", n.w0, l.w0, e.w0),
+            ("p0", n.p0, l.p0, e.p0),
+        ] {
+            row = row
+                .metric(&format!("{q}_network"), a)
+                .metric(&format!("{q}_lumped"), b)
+                .metric(&format!("{q}_closed_form"), x)
+                .metric(&format!("{q}_lumped_vs_network"), rel(b, a));
+        }
+        rows.push(row.wall(wall[0] + wall[1]));
     }
     let mut files = vec![];
-    let series = |f: &dyn Fn(&History) -> Vec<f64>, scale: f64| {
-        [(net, "network model", 0), (lum, "lumped (lumped.fmu)", 1)]
-            .into_iter()
-            .map(|(h, l, c)| {
-                let pts = h.t.iter().zip(f(h)).map(|(&t, v)| (t, v * scale)).collect();
-                Series::new(l, pts, Style::Line, c)
-            })
-            .collect::<Vec<_>>()
-    };
-    for (what, y, f, scale) in [
-        (
-            "pressure",
-            "injection pressure, MPa",
-            (&|h: &History| h.p.clone()) as &dyn Fn(&History) -> Vec<f64>,
-            1e-6,
-        ),
-        (
-            "wetted",
-            "wetted length, m",
-            &|h: &History| h.wetted.clone(),
-            1.0,
-        ),
-        (
-            "aperture",
-            "inlet aperture, mm",
-            &|h: &History| h.w0.clone(),
-            1e3,
-        ),
-    ] {
+    // 400 evenly spaced samples: a point per window (10⁵ at k = 1) would draw each joint
+    // break's pressure drop as a vertical line.
+    let times: Vec<f64> = (1..=400).map(|i| problem.end * i as f64 / 400.0).collect();
+    let quantities: [(&str, &str, fn(&Fracture) -> f64); 3] = [
+        ("half_length", "half-length L, m", |f| f.l),
+        ("inlet_aperture", "inlet aperture w0, mm", |f| f.w0 * 1e3),
+        ("inlet_pressure", "inlet net pressure p0, MPa", |f| {
+            f.p0 * 1e-6
+        }),
+    ];
+    for (what, y, get) in quantities {
+        let mut series: Vec<Series> = [
+            (net, "network model (in-process)", 0),
+            (lum, "lumped.fmu", 1),
+        ]
+        .into_iter()
+        .map(|(h, l, c)| {
+            let pts = times.iter().map(|&t| (t, get(&at(h, t)))).collect();
+            Series::new(l, pts, Style::Line, c)
+        })
+        .collect();
+        let exact = times
+            .iter()
+            .filter(|&&t| t > 0.05 * problem.end)
+            .map(|&t| (t, get(&problem.groups.toughness(t))))
+            .collect();
+        series.push(Series::new(
+            "KGD toughness closed form",
+            exact,
+            Style::Line,
+            2,
+        ));
         let plot = Plot {
-            title: format!("{name}: lumped vs network fluid — {what}"),
+            title: format!("{name}: lumped vs network fluid"),
             x_label: "t, s".into(),
             y_label: y.into(),
-            series: series(f, scale),
+            series,
             ..Default::default()
         };
         let path: PathBuf = out.join(format!("lumped_vs_network_{what}.png"));
         save_png(&plot, &path, (800, 500)).map_err(Error::Other)?;
         files.push(path.display().to_string());
     }
+    let _ = std::fs::remove_dir_all(&dir);
     let mut r = Report::new("lumped-vs-network", rows, true);
     r.files = files;
     Ok(r)

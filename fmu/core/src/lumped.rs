@@ -4,8 +4,10 @@
 //! along the fracture are negligible against the pressure needed to open it.
 //!
 //! Wetted network W: the open edges (broken, or wells) connected to an injection's node(s)
-//! through open edges. Its volume per unit thickness is V = Σ_{e∈W} L_e (a_s + a_e)/2 (m²) from
-//! the inputs. The fluid is compressible with bulk modulus K_w: with M the volume the fluid
+//! through open edges. Its volume per unit thickness is V = Σ_{e∈W} L_e (â_s + â_e)/2 (m²) from
+//! the inputs, with â = max(a, δ₀) (δ₀ = `fluid.initial_aperture`, the residual hydraulic
+//! aperture of a closed fracture, as in the network model); before any edge at the injection
+//! opens, V is the injection node's share of its edges at δ₀ (as the network model's cell). The fluid is compressible with bulk modulus K_w: with M the volume the fluid
 //! would take at zero pressure, mass conservation gives
 //!   p = K_w (M / V − 1),  clipped at p ≥ 0 (an under-filled fracture holds no pressure),
 //!   M(t) = M₀ + ∫ Q dt,
@@ -53,6 +55,11 @@ struct Source {
 pub struct LumpedModel {
     network: Network,
     bulk_modulus: f64,
+    /// Residual aperture δ₀, m.
+    floor: f64,
+    /// Volume of the injection nodes before any edge at them opens, m²: half of each edge at
+    /// them at δ₀ and rest length (as the network model's injection cell).
+    seed_volume: f64,
     sources: Vec<Source>,
     state: LumpedState,
     pressure: Vec<f64>,
@@ -156,9 +163,26 @@ impl Model for LumpedModel {
             ));
         }
         let n_nodes = net.n_nodes();
+        let d0 = fluid.initial_aperture;
+        let mut at_source = vec![false; n_nodes];
+        for s in &sources {
+            for &n in &s.nodes {
+                at_source[n as usize] = true;
+            }
+        }
+        let seed_volume = net
+            .edge_nodes
+            .iter()
+            .zip(&net.edge_length)
+            .map(|(&[a, b], &l)| {
+                (at_source[a as usize] as u8 + at_source[b as usize] as u8) as f64 * 0.5 * d0 * l
+            })
+            .sum();
         Ok(LumpedModel {
             network: net,
             bulk_modulus: fluid.bulk_modulus,
+            floor: d0,
+            seed_volume,
             sources,
             state: LumpedState {
                 fluid_volume: None,
@@ -193,12 +217,15 @@ impl Model for LumpedModel {
         let mut length = 0.0;
         for &e in &edges {
             let e = e as usize;
-            volume += len[e] * 0.5 * (a0[e] + a1[e]);
+            volume += len[e] * 0.5 * (a0[e].max(self.floor) + a1[e].max(self.floor));
             length += len[e];
+        }
+        if volume <= 0.0 {
+            volume = self.seed_volume;
         }
         if !(volume > 0.0) {
             return Err(format!(
-                "the wetted network has no volume (V = {volume:e} m²): the injection must sit on an open fracture or well"
+                "the wetted network has no volume (V = {volume:e} m²): the injection must sit on an open fracture, a joint or a well"
             ));
         }
         let t1 = t + h;
