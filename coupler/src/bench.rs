@@ -227,7 +227,11 @@ pub fn compare_fluids(scene: &Path, out: &Path, threads: usize) -> Result<Report
                 .metric(&format!("{q}_closed_form"), x)
                 .metric(&format!("{q}_lumped_vs_network"), rel(b, a));
         }
-        rows.push(row.wall(wall[0] + wall[1]));
+        rows.push(
+            row.metric("wall_network_s", wall[0])
+                .metric("wall_lumped_s", wall[1])
+                .wall(wall[0] + wall[1]),
+        );
     }
     let mut files = vec![];
     // 400 evenly spaced samples: a point per window (10⁵ at k = 1) would draw each joint
