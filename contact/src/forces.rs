@@ -5,7 +5,7 @@ use crate::{ContactLaw, Detector, FrictionState};
 use rayon::prelude::*;
 
 /// What one evaluation found.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactStats {
     /// Candidate pairs examined.
     pub candidates: usize,

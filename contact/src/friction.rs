@@ -15,7 +15,7 @@
 pub type PairSlip = [f64; 2];
 
 /// Slip per candidate pair, aligned with [`crate::Detector::pairs`].
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FrictionState {
     pub pairs: Vec<[u32; 2]>,
     pub slip: Vec<PairSlip>,

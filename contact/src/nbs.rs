@@ -31,7 +31,7 @@ pub struct Detector {
 /// The evolving part of a [`Detector`]: what a checkpoint must keep so that the detections
 /// after a restore happen at the same steps and find the same pairs (the cell lists are
 /// scratch, rebuilt by every detection).
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DetectorState {
     pub pairs: Vec<[u32; 2]>,
     pub detections: u64,

@@ -122,12 +122,6 @@ impl Participant for SolidParticipant {
 
     fn save_state(&self) -> Result<serde_json::Value> {
         let snapshot = self.solver.snapshot();
-        if !snapshot.serialisable() {
-            return Err(Error::Other(
-                "solid: contact mode \"full\" keeps a state that cannot be saved in a restart file"
-                    .into(),
-            ));
-        }
         let output = match (&self.writer, &self.resumed_output) {
             (Some(w), _) => Some(w.progress()),
             (None, p) => p.clone(),

@@ -101,8 +101,7 @@ struct RunArgs {
     quiet: bool,
     /// Write a restart file (DIR/checkpoint.json, replaced atomically) every N sync windows, so
     /// `--resume DIR` can continue the run after a crash (default: none). Only with the
-    /// in-process participants (not --fluid-exec, --solid-fmu, --fluid-fmu), not with contact
-    /// mode "full".
+    /// in-process participants (not --fluid-exec, --solid-fmu, --fluid-fmu).
     #[arg(long, value_name = "N")]
     checkpoint_every: Option<u64>,
     /// Continue the run of output folder DIR from its checkpoint: same scene (refused if the

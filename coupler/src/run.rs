@@ -11,7 +11,7 @@ use crate::log::{
 use crate::participant::{Exchange, Role, Window};
 use crate::scheme::Coupler;
 use crate::tips::{fracture_tips, snapshot_png};
-use fdem_scene::scene::{ContactMode, CouplingScheme};
+use fdem_scene::scene::CouplingScheme;
 use fdem_scene::{Error, Model, Result};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -99,7 +99,7 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary> {
 
 /// Refuses `--checkpoint-every` for runs whose state a restart file cannot hold, before the
 /// run starts.
-fn check_checkpointable(model: &Model, opts: &RunOptions) -> Result<()> {
+fn check_checkpointable(opts: &RunOptions) -> Result<()> {
     if opts.checkpoint_every == Some(0) {
         return Err(Error::Other(
             "--checkpoint-every must be at least 1 (windows between checkpoints)".into(),
@@ -108,12 +108,6 @@ fn check_checkpointable(model: &Model, opts: &RunOptions) -> Result<()> {
     if opts.solid != Backend::InProcess || opts.fluid != Backend::InProcess {
         return Err(Error::Other(
             "--checkpoint-every saves the states of the in-process participants only: not of an external process (--fluid-exec) or an FMU (--solid-fmu, --fluid-fmu); run in-process, or without checkpoints".into(),
-        ));
-    }
-    if model.scene.scene.contact.mode == ContactMode::Full {
-        return Err(model.scene.error(
-            "contact.mode",
-            "mode \"full\" keeps a contact state that restart files cannot hold: run without --checkpoint-every, or with another contact mode",
         ));
     }
     Ok(())
@@ -132,7 +126,7 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
         checkpoint::check_scene(cp, dir, model.scene.text.as_bytes())?;
     }
     if opts.checkpoint_every.is_some() {
-        check_checkpointable(&model, opts)?;
+        check_checkpointable(opts)?;
     }
     let scene = &model.scene.scene;
     let out = opts.out.clone().unwrap_or_else(|| {

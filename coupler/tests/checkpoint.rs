@@ -1,15 +1,15 @@
 //! Checkpoint / restart through the `fdem` executable: a run killed with SIGKILL at a random
 //! point and resumed from its checkpoint gives the same log, fields and summary, byte for byte,
-//! as the uninterrupted run (Gauss–Seidel, Jacobi and implicit IQN-ILS coupling); damaged,
-//! foreign or missing checkpoints, a changed scene and runs that cannot be checkpointed are
-//! refused with one clear error.
+//! as the uninterrupted run (Gauss–Seidel, Jacobi and implicit IQN-ILS coupling, and a solid in
+//! contact mode "full"); damaged, foreign or missing checkpoints, a changed scene and runs that
+//! cannot be checkpointed are refused with one clear error.
 //!
 //! The kill point is drawn from a seed printed by the test; rerun one with
 //! `FDEM_KILL_SEED=<seed> cargo test -p fdem-coupler --test checkpoint`.
 
 mod common;
 
-use common::{fdem, implicit_scene, ok, scene, tmp, FDEM};
+use common::{fdem, implicit_scene, ok, root, scene, tmp, FDEM};
 use std::path::Path;
 use std::process::Command;
 
@@ -166,7 +166,7 @@ fn a_run_killed_at_a_random_point_resumes_bit_identically() {
 }
 
 #[test]
-fn implicit_and_jacobi_runs_resume_bit_identically() {
+fn implicit_jacobi_and_full_contact_runs_resume_bit_identically() {
     let dir = tmp("ckpt-schemes");
     let jacobi = dir.join("jacobi.toml");
     std::fs::write(
@@ -179,14 +179,17 @@ fn implicit_and_jacobi_runs_resume_bit_identically() {
     )
     .unwrap();
     let seed = seed();
-    for (k, s) in [implicit_scene(&dir, "iqn-ils"), jacobi].iter().enumerate() {
+    let steps = ["--max-steps", "1500"];
+    // Solid only, contact mode "full": the detector and friction state are in the checkpoint.
+    let contact = ["--max-steps", "2000", "--sync-steps", "2"];
+    let cases = [
+        (implicit_scene(&dir, "iqn-ils"), &steps[..]),
+        (jacobi, &steps[..]),
+        (root().join("scenes/contact_impact.toml"), &contact[..]),
+    ];
+    for (k, (s, extra)) in cases.iter().enumerate() {
         let sub = dir.join(format!("case{k}"));
-        kill_and_resume(
-            &sub,
-            s,
-            &["--max-steps", "1500"],
-            seed.wrapping_add(k as u64),
-        );
+        kill_and_resume(&sub, s, extra, seed.wrapping_add(k as u64));
     }
 }
 
@@ -260,17 +263,6 @@ fn bad_checkpoints_a_changed_scene_and_uncheckpointable_runs_are_refused() {
     let ss = s.to_str().unwrap();
     let ext = [&["run", ss, "--out", o, "--fluid-exec", "true"][..], &every].concat();
     fails_with(&ext, &["--fluid-exec"]);
-    let full = dir.join("full.toml");
-    std::fs::write(
-        &full,
-        std::fs::read_to_string(scene()).unwrap() + "\n[contact]\nmode = \"full\"\n",
-    )
-    .unwrap();
-    let f = full.to_str().unwrap();
-    fails_with(
-        &[&["run", f, "--out", o][..], &every].concat(),
-        &["full.toml", "contact", "full"],
-    );
     fails_with(
         &[&["run", ss, "--out", o, "--checkpoint-every", "0"][..]].concat(),
         &["at least 1"],

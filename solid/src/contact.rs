@@ -40,7 +40,7 @@ pub struct FullContact {
 /// candidate pair, and the taking-part lists as of the last refresh (they lag the joints'
 /// broken flags by up to one step, and the refresh also forces a re-detection, so they are
 /// saved as they are rather than recomputed).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct ContactSnapshot {
     detector: DetectorState,
     friction: FrictionState,

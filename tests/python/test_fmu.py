@@ -233,6 +233,39 @@ def test_serialised_state_continues_identically_in_a_new_instance(small_fmus):
         x.free()
 
 
+def test_full_contact_state_serialises_and_continues_identically(tmp_path):
+    """Contact mode "full" (scenes/contact_impact.toml): the detector and friction state are in
+    the serialised FMU state, so a new instance continues bit for bit."""
+    subprocess.run([FDEM, "fmu", str(ROOT / "scenes" / "contact_impact.toml"), "--out", str(tmp_path)],
+                   check=True, capture_output=True)
+    a = Fmu(tmp_path / "solid.fmu", "a")
+
+    def windows(s, t, n):
+        out = []
+        for _ in range(n):
+            h = 5 * s.get("dt")[0]
+            s.slave.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+            t += h
+            out.append((s.get("aperture_start"), s.get("kinetic_energy")))
+        return t, out
+
+    t, _ = windows(a, 0.0, 40)
+    st = a.slave.getFMUState()
+    blob = a.slave.serializeFMUState(st)
+    a.slave.freeFMUState(st)
+    _, want = windows(a, t, 20)
+    assert want[-1][1][0] > 0.0  # the blocks are moving: the contact state matters
+    b = Fmu(tmp_path / "solid.fmu", "b", unzipdir=a.unzipdir)
+    st = b.slave.deserializeFMUState(blob)
+    b.slave.setFMUState(st)
+    b.slave.freeFMUState(st)
+    _, got = windows(b, t, 20)
+    for (x, e), (y, f) in zip(want, got):
+        assert np.array_equal(x, y) and np.array_equal(e, f)
+    a.free()
+    b.free()
+
+
 MISUSE = r"""
 import ctypes, sys
 from fmpy import extract, read_model_description

@@ -16,7 +16,6 @@
 
 use crate::vars::{var, Causality, Dim, Kind, Var};
 use crate::{Inputs, Model};
-use fdem_scene::scene::ContactMode;
 use fdem_scene::Network;
 use fdem_solid::coupled_step::{ExchangeView, StepRule};
 use fdem_solid::{Apertures, Snapshot, SolidSolver};
@@ -142,7 +141,6 @@ pub struct SolidModel {
     solver: SolidSolver,
     network: Network,
     rule: StepRule,
-    contact_full: bool,
     apertures: Apertures,
     /// `edge_length` as exchanged (0 on intact joints).
     length: Vec<f64>,
@@ -193,7 +191,6 @@ impl Model for SolidModel {
         let mut m = SolidModel {
             solver,
             rule: StepRule::from_scene(scene),
-            contact_full: scene.contact.mode == ContactMode::Full,
             network: model.network,
             apertures: Apertures::default(),
             length: vec![],
@@ -271,13 +268,5 @@ impl Model for SolidModel {
         }
         self.refresh();
         Ok(())
-    }
-
-    fn serializable(&self) -> Result<(), String> {
-        if self.contact_full {
-            Err("contact mode \"full\" keeps a contact-detector state that is not serialisable yet (get/set FMU state works)".into())
-        } else {
-            Ok(())
-        }
     }
 }

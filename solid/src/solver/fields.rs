@@ -242,6 +242,11 @@ impl SolidSolver {
                 "solid state of another model: (positions, velocities, broken, damage, slip) sizes {theirs:?}, this model's {ours:?}"
             )));
         }
+        if self.contact.is_some() != s.contact.is_some() {
+            return Err(Error::Other(
+                "solid state of another contact mode (\"full\" in only one of the model and the state)".into(),
+            ));
+        }
         Ok(())
     }
 

@@ -64,9 +64,9 @@ pub struct Snapshot {
     broken: Vec<bool>,
     damage: Vec<[f64; 3]>,
     slip_pl: Vec<[f64; 3]>,
-    /// Contact mode "full": detector, friction state and taking-part lists (not serialised:
-    /// the solid FMU refuses to serialise a state in that mode).
-    #[serde(skip)]
+    /// Contact mode "full": detector, friction state and taking-part lists (`None` in the
+    /// other modes).
+    #[serde(default)]
     contact: Option<Box<crate::contact::ContactSnapshot>>,
     time: f64,
     steps: u64,
@@ -76,14 +76,6 @@ pub struct Snapshot {
     last: Partial,
     #[serde(default)]
     monitor: Monitor,
-}
-
-impl Snapshot {
-    /// Whether the snapshot holds all of the state once serialised (not in contact mode
-    /// "full", whose detector and friction state are skipped).
-    pub fn serialisable(&self) -> bool {
-        self.contact.is_none()
-    }
 }
 
 /// Per-chunk sums of the node pass: [kinetic energy, |residual|² on free dofs, force scale²
