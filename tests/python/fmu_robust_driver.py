@@ -29,6 +29,8 @@ RESOURCES = f"{UNZIP}/resources/".encode()
 VARS = {v.name: v for v in md.modelVariables}
 VR = {v.name: v.valueReference for v in md.modelVariables}
 SCENE = VARS["scene"].start.encode()  # the packaged scene, relative to the resources
+OUTPUTS = [v.name for v in md.modelVariables if v.causality == "output"]
+INPUTS = [v.name for v in md.modelVariables if v.causality == "input"]
 
 # --- The function list: every typedef of fmi3FunctionTypes.h, and the library's exports. ---
 text = re.sub(r"/\*.*?\*/", "", open(HEADER).read(), flags=re.S)
@@ -153,10 +155,20 @@ def make(state):
     assert got == state, (state, got, messages[-3:])
     return inst
 
+def failed_reachable():
+    """Whether fail_step reaches the Failed state (the lumped fluid accepts every finite input:
+    no doStep of it fails)."""
+    inst = make("Step")
+    r = fail_step(inst)
+    lib.fmi3FreeInstance(inst)
+    return r == ERROR
+
+if not failed_reachable():
+    STATES.remove("Failed")
+    print("FAILED_STATE unreachable (no input makes this model's doStep fail)")
+
 # --- Default ("valid") arguments of each function. ---
 TYPE_OF = {"Float64": "Float64", "UInt64": "UInt64", "Boolean": "Boolean", "String": "String"}
-OUTPUTS = [v.name for v in md.modelVariables if v.causality == "output"]
-INPUTS = [v.name for v in md.modelVariables if v.causality == "input"]
 
 def var_for(fname):
     """The variable a get/set call addresses by default: an output for getters, an input (or a
@@ -316,7 +328,7 @@ NULL_OK = {
     # FMI 3.0: freeing a NULL state does nothing.
     ("fmi3FreeFMUState", "FMUState"),
 }
-for state in ("Step", "Failed", "Instantiated"):
+for state in [s for s in ("Step", "Failed", "Instantiated") if s in STATES]:
     inst = make(state)
     ne, nn = sizes(inst)
     for fname in sorted(FUNCS):
@@ -468,7 +480,7 @@ if r:
     lib.fmi3FreeInstance(r)
 
 # After an error: reset brings a failed instance back to a working one.
-inst = make("Failed")
+inst = make("Failed" if "Failed" in STATES else "Step")
 call("reset after an error", "fmi3Reset", [inst], "ok")
 call("enterInitializationMode after reset", "fmi3EnterInitializationMode", [inst, False, 0.0, 0.0, False, 0.0], "ok")
 call("exitInitializationMode after reset", "fmi3ExitInitializationMode", [inst], "ok")

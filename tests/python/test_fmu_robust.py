@@ -63,6 +63,9 @@ def test_every_fmi3_function_survives_misuse(small_fmus, tmp_path, name):
     by = {}
     for _, s, e in cases:
         by[e] = by.get(e, 0) + 1
+    if "FAILED_STATE unreachable" in proc.stdout:
+        # Only a model with no failing doStep may skip the failed state.
+        assert name == "lumped", proc.stdout[-2000:]
     print(f"\n{name}: {n_functions} functions, {len(cases)} calls "
           f"({', '.join(f'{k} {v}' for k, v in sorted(by.items()))}), {info['FLIPS']} state bit flips, no crash")
 
