@@ -183,12 +183,13 @@ impl Coupler {
     /// run stops; nothing is written from it).
     pub fn advance(&mut self, w: &Window) -> Result<()> {
         let coupled = self.fluid.is_some();
+        let implicit = self.scheme == CouplingScheme::Implicit;
         let ctx = |e: Error, who: &str| {
             let msg = e.to_string();
-            let hint = if coupled && !msg.contains("Cure:") {
-                format!(" (coupled run: if the exchange is what blows up, the cure is a smaller coupling.sync_steps, fluid.scheme = \"implicit\", or coupling.scheme = \"implicit\")")
-            } else {
-                String::new()
+            let hint = match (coupled && !msg.contains("Cure:"), implicit) {
+                (false, _) => String::new(),
+                (true, false) => " (coupled run: if the exchange is what blows up, the cure is a smaller coupling.sync_steps, fluid.scheme = \"implicit\", or coupling.scheme = \"implicit\")".to_string(),
+                (true, true) => " (implicit coupling: if a re-run of the window is what blows up, the cure is a smaller coupling.sync_steps or fluid.scheme = \"implicit\")".to_string(),
             };
             Error::Other(format!(
                 "window {} (t = {:.6e} … {:.6e} s), {who}: {msg}{hint}",

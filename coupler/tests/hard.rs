@@ -1,0 +1,157 @@
+//! The hard cases of the coupling (scenes/hard/, docs/coupling.md "Hard cases"), through the
+//! `fdem` executable: a stiff fluid with a tiny initial aperture, long sync windows (10, 100,
+//! 1000 solid steps), a fracture that closes under in-situ stress and reopens, a fracture that
+//! reaches the boundary, a step of the well pressure, and slivers from the mesher.
+//!
+//! Every run either finishes with finite arrays in every logged window or stops with one
+//! error that names a cure, leaving a valid log that ends with the `diverged` event — never
+//! NaN or garbage. Where implicit coupling is accurate today it is held to within 1 % of the
+//! k = 1 explicit reference in the injected volume (a smooth integral of the whole run).
+
+mod common;
+
+use common::{fdem, root, tmp};
+use fdem_coupler::log::{EventKind, LogReader};
+use std::path::{Path, PathBuf};
+
+fn hard(name: &str) -> PathBuf {
+    root().join("scenes/hard").join(format!("{name}.toml"))
+}
+
+/// The scene with implicit coupling (Aitken, the default acceleration).
+fn implicit(scene: &Path, dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(scene).unwrap();
+    let text = text.replacen(
+        "[coupling]\nscheme = \"gauss-seidel\"",
+        "[coupling]\nscheme = \"implicit\"",
+        1,
+    );
+    assert!(
+        text.contains("scheme = \"implicit\"\nsync_steps"),
+        "{}",
+        scene.display()
+    );
+    let s = dir.join("implicit.toml");
+    std::fs::write(&s, text).unwrap();
+    s
+}
+
+/// What a run gave: `Some(injected volume)` when it finished, `None` when it stopped with a
+/// diagnosis. Asserts the no-garbage rule either way.
+fn run(scene: &Path, out: &Path, extra: &[&str]) -> Option<f64> {
+    let mut args = vec![
+        "run",
+        scene.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--no-timing",
+    ];
+    args.extend_from_slice(extra);
+    let o = fdem(&args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    let log = out.join("coupling.mcap");
+    let what = format!("{} {extra:?}", scene.display());
+    match o.status.code() {
+        Some(0) => {
+            let r = LogReader::open(&log).unwrap_or_else(|e| panic!("{what}: log: {e}"));
+            for w in r.windows() {
+                for (t, v) in &w.fields {
+                    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+                        panic!("{what}: window {} {t:?}[{i}] = {}", w.index, v[i]);
+                    }
+                }
+            }
+            let s: serde_json::Value =
+                serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+            s["injected_volume"].as_f64()
+        }
+        Some(2) => {
+            let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("error:")).collect();
+            assert_eq!(lines.len(), 1, "{what}: {err}");
+            assert!(
+                lines[0].to_lowercase().contains("cure"),
+                "{what}: no cure named: {err}"
+            );
+            assert!(
+                !out.join("summary.json").exists(),
+                "{what}: summary of a failed run"
+            );
+            let doctor = fdem(&["log", "doctor", log.to_str().unwrap()]);
+            assert!(
+                doctor.status.success(),
+                "{what}: the log of the failed run is damaged"
+            );
+            let r = LogReader::open(&log).unwrap();
+            let last = r
+                .windows()
+                .last()
+                .and_then(|w| w.events.iter().rev().nth(1).cloned());
+            assert_eq!(last.map(|e| e.kind), Some(EventKind::Diverged), "{what}");
+            None
+        }
+        c => panic!("{what}: exit {c:?}: {err}"),
+    }
+}
+
+/// Explicit and implicit coupling at the scene's window both keep the rule; implicit (and
+/// the explicit run, for information) against the k = 1 reference.
+fn case(name: &str, implicit_tol: Option<f64>) {
+    let dir = tmp(&format!("hard-{name}"));
+    let scene = hard(name);
+    let explicit = run(&scene, &dir.join("gs"), &[]);
+    let imp = run(&implicit(&scene, &dir), &dir.join("imp"), &[]);
+    if let Some(tol) = implicit_tol {
+        let reference = run(&scene, &dir.join("ref"), &["--sync-steps", "1"])
+            .unwrap_or_else(|| panic!("{name}: the k = 1 reference stopped"));
+        let imp = imp.unwrap_or_else(|| panic!("{name}: implicit coupling stopped"));
+        let rel = (imp - reference).abs() / reference;
+        eprintln!(
+            "{name}: injected volume k=1 {reference:.6e}, implicit {imp:.6e} ({rel:.2e}), explicit {:?}",
+            explicit
+        );
+        assert!(
+            rel <= tol,
+            "{name}: implicit {rel:.3e} from the k = 1 reference (tol {tol})"
+        );
+    }
+}
+
+#[test]
+fn close_reopen() {
+    case("close_reopen", Some(0.01));
+}
+
+#[test]
+fn slivers() {
+    case("slivers", Some(0.01));
+}
+
+#[test]
+fn well_step() {
+    case("well_step", Some(0.01));
+}
+
+#[test]
+fn long_window_at_the_scene_window() {
+    case("long_window", Some(0.01));
+}
+
+/// Accuracy of implicit coupling is not reached yet on these (docs/coupling.md): only the
+/// no-garbage rule is held.
+#[test]
+fn stiff_fluid_and_boundary_never_give_garbage() {
+    case("stiff_fluid", None);
+    case("to_boundary", None);
+}
+
+#[test]
+fn long_windows_of_10_100_1000_steps_never_give_garbage() {
+    let dir = tmp("hard-windows");
+    let scene = hard("long_window");
+    let imp = implicit(&scene, &dir);
+    for k in ["10", "100", "1000"] {
+        run(&scene, &dir.join(format!("gs{k}")), &["--sync-steps", k]);
+        run(&imp, &dir.join(format!("imp{k}")), &["--sync-steps", k]);
+    }
+}
