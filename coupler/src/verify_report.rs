@@ -126,10 +126,21 @@ fn table(rows: &[Row]) -> String {
                 .collect::<Vec<_>>()
                 .join(", "),
         );
-        c.push(format!("{:.3}", r.wall_s));
+        c.push(seconds(r.wall_s));
         let _ = writeln!(s, "| {} |", c.join(" | "));
     }
     s
+}
+
+/// A wall time with three significant digits (rows run from microseconds to minutes).
+fn seconds(s: f64) -> String {
+    if s >= 100.0 {
+        format!("{s:.0}")
+    } else if s >= 0.1 {
+        format!("{s:.3}")
+    } else {
+        format!("{s:.2e}")
+    }
 }
 
 /// Each error against the wall time of its row, log-log (non-positive values left out).
@@ -243,6 +254,9 @@ mod tests {
         assert_eq!(lines[0], "| h | t | a | b | tolerance | wall_s |");
         assert_eq!(lines.len(), 4);
         assert!(lines[2].contains("a ≤ 1.0000e0"), "{}", lines[2]);
+        assert!(lines[2].ends_with("| 2.000 |"), "{}", lines[2]);
+        assert_eq!(seconds(0.000123), "1.23e-4");
+        assert_eq!(seconds(249.478), "249");
         let p = plot(&Report::new("x", rows, true));
         assert_eq!(p.series.len(), 2);
         assert_eq!(p.series[0].points, vec![(2.0, 0.5)]);

@@ -1,6 +1,7 @@
 //! The KGD verification in short (the full three-mesh run is `fdem verify kgd-toughness`, see
 //! docs/verification.md): the regimes of the shipped scenes, the straight fracture path of
-//! `mesh.lines`, and the coarsest toughness mesh to half the end time against the closed form.
+//! `mesh.lines`, and the coarsest toughness mesh to half the end time against the closed form
+//! (≈ 7 s).
 
 use fdem_coupler::kgd::{self, Problem, Regime};
 use fdem_scene::network::EdgeKind;
@@ -69,9 +70,9 @@ fn coarse_toughness_fracture_is_near_the_closed_form() {
     let s = kgd::run(&o, Regime::Toughness, Regime::Toughness.sizes()[0], &[t]).unwrap();
     let (m, a) = (s[0].measured, s[0].exact);
     let rel = |x: f64, y: f64| (x - y).abs() / y;
-    // Coarsest mesh (one element per cohesive zone): 15 % on L and 20 % on w0 (measured 10 %
-    // and 14 %); the pressure is far off there (40 %) and is checked by the full run only.
-    assert!(rel(m.l, a.l) < 0.15, "L = {} vs {}", m.l, a.l);
-    assert!(rel(m.w0, a.w0) < 0.20, "w0 = {} vs {}", m.w0, a.w0);
-    assert!(m.p0 > 0.0);
+    // Coarsest mesh (h = 1/32 m, 2 elements per cohesive zone), t = end/2: measured L −5.0 %,
+    // w0 +6.5 %, p0 +17 % (the finest mesh of `fdem verify kgd-toughness` is within 4 %).
+    assert!(rel(m.l, a.l) < 0.10, "L = {} vs {}", m.l, a.l);
+    assert!(rel(m.w0, a.w0) < 0.12, "w0 = {} vs {}", m.w0, a.w0);
+    assert!(rel(m.p0, a.p0) < 0.30, "p0 = {} vs {}", m.p0, a.p0);
 }

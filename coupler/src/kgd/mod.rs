@@ -168,7 +168,7 @@ impl Problem {
             rayleigh: rayleigh_speed(solid.young, solid.poisson, solid.density),
             bulk_modulus: fluid.bulk_modulus,
             wings,
-            confining: -s.insitu.as_ref().map(|i| i.syy).unwrap_or(0.0),
+            confining: 0.0 - s.insitu.as_ref().map(|i| i.syy).unwrap_or(0.0),
         })
     }
 }
