@@ -421,95 +421,75 @@ pub fn unsupported<M: Model>(instance: fmi3Instance, what: &str) -> fmi3Status {
     })
 }
 
-pub fn enter_initialization_mode<M: Model>(instance: fmi3Instance, start: f64) -> fmi3Status {
+/// A lifecycle call: allowed in the states `ok`; `f` does the work and the transition (its
+/// error is logged as "{call}: {e}" and returned as fmi3Error).
+fn lifecycle<M: Model>(
+    instance: fmi3Instance,
+    call: &str,
+    ok: &[Lifecycle],
+    f: impl FnOnce(&mut Instance<M>) -> Result<(), String>,
+) -> fmi3Status {
     with::<M>(instance, |inst| {
-        if let Err(s) = state_in(
-            inst,
-            "fmi3EnterInitializationMode",
-            &[Lifecycle::Instantiated],
-        ) {
+        if let Err(s) = state_in(inst, call, ok) {
             return s;
         }
+        match f(inst) {
+            Ok(()) => OK,
+            Err(e) => inst.error(format!("{call}: {e}")),
+        }
+    })
+}
+
+pub fn enter_initialization_mode<M: Model>(instance: fmi3Instance, start: f64) -> fmi3Status {
+    let ok = [Lifecycle::Instantiated];
+    lifecycle::<M>(instance, "fmi3EnterInitializationMode", &ok, |inst| {
         if !start.is_finite() {
-            return inst.error(format!("startTime = {start} must be finite"));
+            return Err(format!("startTime = {start} must be finite"));
         }
         inst.time = start;
         inst.state = Lifecycle::Initialization;
         // Inputs set while Instantiated (their start values, FMI 3.0 §3.2.4) are kept; they
         // were sized when the structural parameters last changed.
-        match inst.ensure_model() {
-            Ok(()) => OK,
-            Err(e) => {
-                inst.state = Lifecycle::Instantiated;
-                inst.error(format!("fmi3EnterInitializationMode: {e}"))
-            }
-        }
+        inst.ensure_model()
+            .inspect_err(|_| inst.state = Lifecycle::Instantiated)
     })
 }
 
 pub fn exit_initialization_mode<M: Model>(instance: fmi3Instance) -> fmi3Status {
-    with::<M>(instance, |inst| {
-        if let Err(s) = state_in(
-            inst,
-            "fmi3ExitInitializationMode",
-            &[Lifecycle::Initialization],
-        ) {
-            return s;
-        }
-        if let Err(e) = inst.ensure_model() {
-            return inst.error(format!("fmi3ExitInitializationMode: {e}"));
-        }
+    let ok = [Lifecycle::Initialization];
+    lifecycle::<M>(instance, "fmi3ExitInitializationMode", &ok, |inst| {
+        inst.ensure_model()?;
         inst.state = Lifecycle::Step;
-        OK
+        Ok(())
     })
 }
 
 pub fn enter_configuration_mode<M: Model>(instance: fmi3Instance) -> fmi3Status {
-    with::<M>(instance, |inst| {
-        if let Err(s) = state_in(
-            inst,
-            "fmi3EnterConfigurationMode",
-            &[Lifecycle::Instantiated],
-        ) {
-            return s;
-        }
+    let ok = [Lifecycle::Instantiated];
+    lifecycle::<M>(instance, "fmi3EnterConfigurationMode", &ok, |inst| {
         inst.state = Lifecycle::Configuration;
-        OK
+        Ok(())
     })
 }
 
 pub fn exit_configuration_mode<M: Model>(instance: fmi3Instance) -> fmi3Status {
-    with::<M>(instance, |inst| {
-        if let Err(s) = state_in(
-            inst,
-            "fmi3ExitConfigurationMode",
-            &[Lifecycle::Configuration],
-        ) {
-            return s;
-        }
-        if let Err(e) = inst.reset_inputs() {
-            return inst.error(format!("fmi3ExitConfigurationMode: {e}"));
-        }
+    let ok = [Lifecycle::Configuration];
+    lifecycle::<M>(instance, "fmi3ExitConfigurationMode", &ok, |inst| {
+        inst.reset_inputs()?;
         inst.state = Lifecycle::Instantiated;
-        OK
+        Ok(())
     })
 }
 
 pub fn terminate<M: Model>(instance: fmi3Instance) -> fmi3Status {
-    with::<M>(instance, |inst| {
-        if let Err(s) = state_in(
-            inst,
-            "fmi3Terminate",
-            &[
-                Lifecycle::Step,
-                Lifecycle::Initialization,
-                Lifecycle::Failed,
-            ],
-        ) {
-            return s;
-        }
+    let ok = [
+        Lifecycle::Step,
+        Lifecycle::Initialization,
+        Lifecycle::Failed,
+    ];
+    lifecycle::<M>(instance, "fmi3Terminate", &ok, |inst| {
         inst.state = Lifecycle::Terminated;
-        OK
+        Ok(())
     })
 }
 
