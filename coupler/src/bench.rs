@@ -2,7 +2,7 @@
 //! and an external fluid model (lumped.fmu) swapped in for the network model.
 
 use crate::backend::Backend;
-use crate::kgd::{self, closed_form::Fracture, Problem};
+use crate::kgd::{closed_form::Fracture, Problem};
 use crate::log::{LogReader, Topic};
 use crate::participant::Exchange;
 use crate::run::{run, RunOptions, RunSummary};
@@ -106,7 +106,7 @@ fn fmu_overhead(opts: &CaseOptions) -> Result<Report> {
 const COMPARE_SCENE: &str = "kgd_toughness.toml";
 
 /// One fluid model's history: per logged window, t1 and the fracture measured as the KGD
-/// verification does ([`kgd::measure`]: half-length, inlet aperture, inlet net pressure).
+/// verification does ([`Problem::fracture`]: half-length, inlet aperture, inlet net pressure).
 struct History {
     t: Vec<f64>,
     f: Vec<Fracture>,
@@ -114,15 +114,6 @@ struct History {
 
 fn history(log: &Path, model: &Model, problem: &Problem) -> Result<History> {
     let reader = LogReader::open(log)?;
-    let inlet = model
-        .scene
-        .scene
-        .injection
-        .first()
-        .and_then(|i| i.point)
-        .and_then(|p| model.network.nearest_node(p))
-        .map(|(n, _)| n as usize)
-        .ok_or_else(|| Error::Other("no point injection to compare at".into()))?;
     let mut h = History {
         t: vec![],
         f: vec![],
@@ -140,10 +131,8 @@ fn history(log: &Path, model: &Model, problem: &Problem) -> Result<History> {
             broken: get(Topic::Broken).iter().map(|&b| b != 0.0).collect(),
             pressure: get(Topic::Pressure),
         };
-        let mut f = kgd::measure(&model.network, &ex, inlet, problem.wings);
-        f.p0 -= problem.confining;
         h.t.push(w.t1);
-        h.f.push(f);
+        h.f.push(problem.fracture(&model.network, &ex));
     }
     Ok(h)
 }

@@ -115,6 +115,8 @@ pub struct Problem {
     /// Confining stress normal to the fracture, −σ_yy of `[insitu]`, Pa (≥ 0 in compression):
     /// the closed forms' pressure is the net pressure p − σ₀.
     pub confining: f64,
+    /// The network node nearest the injection point (where w₀ and p₀ are measured).
+    pub inlet: usize,
     pub rayleigh: f64,
     /// Fluid bulk modulus K_w, Pa.
     pub bulk_modulus: f64,
@@ -158,6 +160,10 @@ impl Problem {
         ]
         .into_iter()
         .fold(f64::INFINITY, f64::min);
+        let (inlet, _) = model
+            .network
+            .nearest_node(at)
+            .ok_or_else(|| bad("no hydraulic network"))?;
         let q0 = q0 * (3 - wings) as f64;
         let groups = Groups::new(solid.young, solid.poisson, joints.gi, fluid.viscosity, q0);
         Ok(Problem {
@@ -169,7 +175,16 @@ impl Problem {
             bulk_modulus: fluid.bulk_modulus,
             wings,
             confining: 0.0 - s.insitu.as_ref().map(|i| i.syy).unwrap_or(0.0),
+            inlet: inlet as usize,
         })
+    }
+
+    /// The fracture of the exchanged arrays as the closed forms see it: [`measure`] at the
+    /// inlet, with p₀ the net pressure against the confining stress.
+    pub fn fracture(&self, net: &Network, ex: &Exchange) -> Fracture {
+        let mut f = measure(net, ex, self.inlet, self.wings);
+        f.p0 -= self.confining;
+        f
     }
 }
 
@@ -215,11 +230,6 @@ pub fn run(opts: &CaseOptions, regime: Regime, h: f64, times: &[f64]) -> Result<
     let model = model(&opts.scenes_dir, regime, h)?;
     let problem = Problem::of(&model)?;
     let s = &model.scene.scene;
-    let inlet = s.injection[0].point.unwrap_or_default();
-    let (inlet, _) = model
-        .network
-        .nearest_node(inlet)
-        .ok_or_else(|| Error::Other("the KGD scene has no hydraulic network".into()))?;
     let solid = SolidParticipant::new(&model, opts.threads)?;
     let fluid = FluidParticipant::new(&model)?;
     let sizes = (model.network.n_edges(), model.network.n_nodes());
@@ -240,11 +250,7 @@ pub fn run(opts: &CaseOptions, regime: Regime, h: f64, times: &[f64]) -> Result<
         }
         out.push(Sample {
             t: c.time,
-            measured: {
-                let mut m = measure(&model.network, &c.ex, inlet as usize, problem.wings);
-                m.p0 -= problem.confining;
-                m
-            },
+            measured: problem.fracture(&model.network, &c.ex),
             exact: regime.solution(&problem.groups, c.time),
             wall_s: start.elapsed().as_secs_f64(),
             steps: c.steps,
