@@ -1,3 +1,4 @@
+import json
 import os
 import pathlib
 import subprocess
@@ -26,3 +27,20 @@ def small_fmus(tmp_path_factory, fdem):
     out = tmp_path_factory.mktemp("small_fmus")
     fdem("fmu", ROOT / "scenes" / "coupled_small.toml", "--out", out)
     return out
+
+
+def rigid_fracture_inputs(fdem, scene, tmp_path, aperture):
+    """The network of a scene with one preset fracture (`fdem network`) and the fluid FMU's
+    inputs for that fracture held rigid: `aperture` on every edge, open to flow, at its length
+    (no solid runs). Returns (network JSON, start values for simulate_fmu)."""
+    fdem("network", scene, "--out", tmp_path / "network.json")
+    net = json.loads((tmp_path / "network.json").read_text())
+    assert all(e["kind"] == "joint" and e["preset"] for e in net["edges"])  # the one fracture
+    ne = net["n_edges"]
+    start = {
+        "aperture_start": [aperture] * ne,
+        "aperture_end": [aperture] * ne,
+        "edge_length": [e["length"] for e in net["edges"]],
+        "broken": [True] * ne,
+    }
+    return net, start

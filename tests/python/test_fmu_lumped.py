@@ -3,13 +3,11 @@ On validation 1's rigid fracture (scenes/flow1d.toml, aperture a = 3e-5 m over L
 constant rate Q instead of the prescribed pressure, the fluid volume at zero pressure is
 M = V0 + Q t with V0 = a L, so the uniform pressure is exactly p = K_w Q t / V0."""
 
-import json
-
 import numpy as np
 from fmpy import simulate_fmu
 from fmpy.validation import validate_fmu
 
-from conftest import ROOT
+from conftest import ROOT, rigid_fracture_inputs
 
 A, KW, Q, L = 3e-5, 2.0e9, 1.0e-6, 1.0
 
@@ -22,12 +20,8 @@ def test_lumped_fmu_validates_and_follows_its_closed_form(fdem, tmp_path):
     fdem("fmu", scene, "--out", tmp_path)
     fmu = str(tmp_path / "lumped.fmu")
     assert validate_fmu(fmu) == []
-    fdem("network", scene, "--out", tmp_path / "network.json")
-    net = json.loads((tmp_path / "network.json").read_text())
-    ne = net["n_edges"]
-    lengths = [e["length"] for e in net["edges"]]
-    start = {"aperture_start": [A] * ne, "aperture_end": [A] * ne, "edge_length": lengths,
-             "broken": [True] * ne}
+    _, start = rigid_fracture_inputs(fdem, scene, tmp_path, A)
+    lengths = start["edge_length"]
     r = simulate_fmu(fmu, stop_time=1e-3, output_interval=1e-4, start_values=start,
                      output=["pressure", "injection_pressure", "injected_volume", "wetted_length"])
     v0 = A * sum(lengths)

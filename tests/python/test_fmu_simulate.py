@@ -5,13 +5,12 @@ no flow at x = L — against the series solution computed here independently:
     D = K_w a² / (12 μ).
 Tolerance: ‖p − p_a‖₂ / ‖p_a‖₂ ≤ 1 % at h = 0.02 m, the bound of `fdem verify flow1d`."""
 
-import json
 import math
 
 import numpy as np
 from fmpy import simulate_fmu
 
-from conftest import ROOT
+from conftest import ROOT, rigid_fracture_inputs
 
 SCENE = ROOT / "scenes" / "flow1d.toml"
 A, KW, MU, P0, L = 3e-5, 2.0e9, 1.0e-3, 1.0e7, 1.0
@@ -30,18 +29,7 @@ def series(x, t):
 
 def test_simulate_fmu_reproduces_validation_1(fdem, tmp_path):
     fdem("fmu", SCENE, "--out", tmp_path)
-    fdem("network", SCENE, "--out", tmp_path / "network.json")
-    net = json.loads((tmp_path / "network.json").read_text())
-    assert all(e["kind"] == "joint" and e["preset"] for e in net["edges"])  # the one fracture
-    ne = net["n_edges"]
-    # The rigid fracture as the fluid's inputs (no solid runs): the scene's aperture on every
-    # edge of the preset fracture, open to flow, at its length.
-    start = {
-        "aperture_start": [A] * ne,
-        "aperture_end": [A] * ne,
-        "edge_length": [e["length"] for e in net["edges"]],
-        "broken": [True] * ne,
-    }
+    net, start = rigid_fracture_inputs(fdem, SCENE, tmp_path, A)
     result = simulate_fmu(str(tmp_path / "fluid.fmu"), stop_time=TIMES[-1], output_interval=0.6e-4,
                           start_values=start, output=["pressure", "injection_pressure"])
     x = np.array([n["x"] for n in net["nodes"]])
