@@ -57,6 +57,9 @@ pub struct Checkpoint {
     pub outputs: Vec<serde_json::Value>,
     /// Simulated time of the next field output with `[output] interval`, s.
     pub next_output: f64,
+    /// The fracture-path tracker (`paths.rs`); absent in checkpoints of older builds.
+    #[serde(default)]
+    pub fractures: Option<serde_json::Value>,
     /// Wall time of the run up to the checkpoint, s (summary.json reports the sum over the
     /// sessions of a resumed run).
     pub wall_s: f64,

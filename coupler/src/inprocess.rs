@@ -107,6 +107,10 @@ impl Participant for SolidParticipant {
         }
     }
 
+    fn element_stress(&self) -> Option<Vec<[f64; 3]>> {
+        Some(self.solver.element_stress())
+    }
+
     fn write_fields(&mut self, dir: &Path) -> Result<Vec<PathBuf>> {
         if self.writer.is_none() {
             self.writer = Some(match self.resumed_output.take() {

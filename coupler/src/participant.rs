@@ -125,6 +125,11 @@ pub trait Participant: Send {
     fn write_fields(&mut self, _dir: &std::path::Path) -> Result<Vec<std::path::PathBuf>> {
         Ok(vec![])
     }
+    /// Cauchy stress [σxx, σyy, σxy] of every triangle in the model's order, Pa (tension
+    /// positive), if this participant can tell (the in-process solid).
+    fn element_stress(&self) -> Option<Vec<[f64; 3]>> {
+        None
+    }
     /// The participant's state after a window, for a restart file (`fdem run
     /// --checkpoint-every`, `coupler/src/checkpoint.rs`). Participants that cannot save theirs
     /// say so.

@@ -9,7 +9,9 @@ use crate::log::{
     WriterOptions,
 };
 use crate::participant::{Exchange, Role, Window};
+use crate::paths::{FractureReport, PathTracker};
 use crate::scheme::Coupler;
+use crate::stress_map::stress_png;
 use crate::tips::{fracture_tips, snapshot_png};
 use fdem_scene::scene::CouplingScheme;
 use fdem_scene::{Error, Model, Result};
@@ -66,6 +68,9 @@ pub struct RunSummary {
     pub wetted_length: Option<f64>,
     pub kinetic_energy: Option<f64>,
     pub fracture_tips: Vec<[f64; 2]>,
+    /// Paths grown from the preset fractures' tips, when propagation started, when the sample
+    /// was cut (`coupler/src/paths.rs`).
+    pub fractures: FractureReport,
     /// Implicit coupling: iterations over the run and per window (`None` for explicit schemes).
     pub coupling_iterations: Option<u64>,
     pub iterations_per_window: Option<f64>,
@@ -257,20 +262,40 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
     }
 
     let context = crate::tips::context_lines(&model);
-    let write_output = |c: &mut Coupler, k: usize| -> Result<serde_json::Value> {
+    let mut paths = PathTracker::new(&model);
+    if let Some(state) = resume.as_ref().and_then(|cp| cp.fractures.clone()) {
+        paths.load_state(state);
+    }
+    paths.update(&model, &c.ex, c.steps, c.time);
+    let write_output = |c: &mut Coupler,
+                        paths: &PathTracker,
+                        k: usize|
+     -> Result<serde_json::Value> {
         let t = Instant::now();
         let files = c.solid.write_fields(&out)?;
         let png = out.join(format!("network_{k:05}.png"));
         if let Err(e) = snapshot_png(&model, &context, &c.ex, c.time, &png) {
             eprintln!("fdem: warning: {e}");
         }
+        let mut entry = serde_json::json!({"t": c.time, "window": c.window, "steps": c.steps, "files": files, "png": png,
+            "tip_lengths": paths.report.tips.iter().map(|p| p.length).collect::<Vec<_>>(),
+            "tip_deviations": paths.report.tips.iter().map(|p| p.end_deviation).collect::<Vec<_>>()});
+        if scene.output.stress_png {
+            if let Some(stress) = c.solid.element_stress() {
+                let png = out.join(format!("stress_{k:05}.png"));
+                match stress_png(&model, &context, &stress, &c.ex, c.time, &png) {
+                    Ok(()) => entry["stress_png"] = serde_json::json!(png),
+                    Err(e) => eprintln!("fdem: warning: {e}"),
+                }
+            }
+        }
         c.wall.output_s += t.elapsed().as_secs_f64();
-        Ok(serde_json::json!({"t": c.time, "window": c.window, "files": files, "png": png}))
+        Ok(entry)
     };
     let interval = scene.output.interval;
     let (mut outputs, mut next_output) = match &resume {
         Some(cp) => (cp.outputs.clone(), cp.next_output),
-        None => (vec![write_output(&mut c, 0)?], interval),
+        None => (vec![write_output(&mut c, &paths, 0)?], interval),
     };
     let checkpoint_settings = opts.checkpoint_every.map(|every| checkpoint::Settings {
         scene: opts.scene.clone(),
@@ -318,6 +343,7 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
             return Err(err);
         }
         let last = c.steps >= step_budget || end_time.is_some_and(|e| c.time >= e);
+        paths.update(&model, &c.ex, c.steps, c.time);
         if let Some(l) = log.as_mut() {
             let t = Instant::now();
             log_window(l, &c, &w)?;
@@ -346,7 +372,7 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
             while interval > 0.0 && next_output <= c.time {
                 next_output += interval;
             }
-            outputs.push(write_output(&mut c, outputs.len())?);
+            outputs.push(write_output(&mut c, &paths, outputs.len())?);
         }
         if let Some(settings) = checkpoint_settings
             .as_ref()
@@ -368,6 +394,7 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
                     fluid: c.fluid.as_ref().map(|f| f.save_state()).transpose()?,
                     outputs: outputs.clone(),
                     next_output,
+                    fractures: Some(paths.save_state()),
                     wall_s: wall_before + wall0.elapsed().as_secs_f64(),
                 },
             )?;
@@ -384,7 +411,13 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
     }
     bar.finish_and_clear();
     if outputs.last().and_then(|o| o["window"].as_u64()) != Some(c.window) {
-        outputs.push(write_output(&mut c, outputs.len())?);
+        outputs.push(write_output(&mut c, &paths, outputs.len())?);
+    }
+    if !paths.report.tips.is_empty() {
+        let png = out.join("paths.png");
+        if let Err(e) = crate::paths::deviation_png(&model, &paths.report, &png) {
+            eprintln!("fdem: warning: {e}");
+        }
     }
     let log_info = match log {
         Some(l) => {
@@ -426,6 +459,7 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
         wetted_length: d.wetted_length,
         kinetic_energy: d.kinetic_energy,
         fracture_tips: fracture_tips(&model.network, &c.ex.broken),
+        fractures: paths.report,
         coupling_iterations: implicit.then_some(c.implicit.total),
         iterations_per_window: implicit.then(|| c.implicit.total as f64 / c.window.max(1) as f64),
         outputs,

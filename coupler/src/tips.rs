@@ -66,6 +66,16 @@ pub fn snapshot_png(
         model.scene.name(),
         segments.len()
     );
-    fdem_plot::save_segments_png(context, &segments, None, &title, "pressure, Pa", path, 1000)
-        .map_err(fdem_scene::Error::Other)
+    let view = model.scene.scene.output.view;
+    fdem_plot::save_segments_png(
+        context,
+        &segments,
+        None,
+        view,
+        &title,
+        "pressure, Pa",
+        path,
+        1000,
+    )
+    .map_err(fdem_scene::Error::Other)
 }

@@ -7,7 +7,9 @@ pub use plotters::style::RGBColor;
 use std::path::Path;
 use std::sync::Once;
 
+mod map;
 mod segments;
+pub use map::{save_map_png, Map};
 pub use segments::{colormap, save_segments_png, Segment};
 
 static FONT: Once = Once::new();

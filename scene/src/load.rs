@@ -635,6 +635,25 @@ fn validate(l: &LoadedScene) -> Result<()> {
         return err("coupling.relaxation", format!("must be in (0, 1], got {w}"));
     }
     non_negative("output.interval", s.output.interval)?;
+    if let Some([a, b]) = s.output.view {
+        finite2("output.view", a)?;
+        finite2("output.view", b)?;
+        if !(a[0] < b[0] && a[1] < b[1]) {
+            return err(
+                "output.view",
+                format!(
+                    "give [[x0, y0], [x1, y1]] with x0 < x1 and y0 < y1, got {:?}",
+                    [a, b]
+                ),
+            );
+        }
+    }
+    if s.output.stress_directions && !s.output.stress_png {
+        return err(
+            "output.stress_directions",
+            "draws on the stress maps: set stress_png = true as well".into(),
+        );
+    }
     Ok(())
 }
 

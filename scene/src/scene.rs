@@ -544,4 +544,14 @@ pub struct Output {
     /// Coupling log file name inside the output directory; empty = `coupling.mcap`.
     #[serde(default)]
     pub log: String,
+    /// Region `[[x0, y0], [x1, y1]]` (m) the PNG maps show; `None` = the whole domain.
+    #[serde(default)]
+    pub view: Option<[[f64; 2]; 2]>,
+    /// Also write a map of the most compressive principal stress at every output
+    /// (`stress_NNNNN.png`, in-process solid only).
+    #[serde(default)]
+    pub stress_png: bool,
+    /// Draw the direction of the most compressive principal stress on those maps.
+    #[serde(default)]
+    pub stress_directions: bool,
 }

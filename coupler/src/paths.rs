@@ -1,0 +1,438 @@
+//! Fracture paths grown from the preset fractures' tips, measured from the exchanged arrays
+//! (which joints are open), so they work whatever the solid participant is.
+//!
+//! A *tip* is an end of a scene `[[fractures]]` entry that lies neither on a hole wall nor on
+//! the domain edge. Its *path* is traced through the joints that opened since: the connected set
+//! of open, non-preset joint edges reached from the tip node, ended at the node of that set
+//! farthest from the tip, following the shortest route (Dijkstra over reference lengths); the
+//! path runs through nodes ahead of the tip only (it may curve by up to 90°). The
+//! *deviation* of a path point is its signed distance from the straight continuation of the
+//! preset fracture (positive to the left of the growth direction). The sample is *cut* when the
+//! open joints split the mesh into pieces and the second largest holds at least
+//! [`CUT_FRACTION`] of the area (a fragment of a few elements does not count).
+
+use crate::participant::Exchange;
+use fdem_scene::network::EdgeKind;
+use fdem_scene::Model;
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, BinaryHeap};
+
+/// Area fraction of the second largest piece from which the sample counts as cut.
+pub const CUT_FRACTION: f64 = 0.05;
+
+/// When something first happened: the solid step count and simulated time at the end of the
+/// sync window in which it was seen.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Event {
+    pub step: u64,
+    pub time: f64,
+}
+
+/// One tip's grown path.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TipPath {
+    /// Index of the scene fracture the tip belongs to.
+    pub fracture: usize,
+    /// The tip (reference coordinates, m) and the unit direction of the preset fracture there.
+    pub tip: [f64; 2],
+    pub direction: [f64; 2],
+    /// First window in which the path had grown (an open joint at the tip).
+    pub start: Option<Event>,
+    /// First window in which the path's end lay on the domain's outer edge.
+    pub boundary: Option<Event>,
+    /// Arc length of the path, m.
+    pub length: f64,
+    /// Signed deviation of the path's end from the straight continuation, m, and its largest
+    /// magnitude along the path (signed), m.
+    pub end_deviation: f64,
+    pub max_deviation: f64,
+    /// Angle of the chord tip → end from the preset direction, degrees (positive = left).
+    pub chord_angle_deg: f64,
+    /// The path as a polyline from the tip, m, with arc length and deviation at every point.
+    pub points: Vec<[f64; 2]>,
+    pub s: Vec<f64>,
+    pub deviation: Vec<f64>,
+}
+
+/// The fracture measurements of a run (`summary.json` → `fractures`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FractureReport {
+    pub tips: Vec<TipPath>,
+    /// First growth from any tip.
+    pub propagation_start: Option<Event>,
+    /// First window in which the sample was cut (see the module docs).
+    pub cut: Option<Event>,
+    /// Area fractions of the pieces at the end, largest first (one entry = not cut).
+    pub pieces: Vec<f64>,
+}
+
+/// Traces the paths every window; cheap when nothing opened since the last call.
+pub struct PathTracker {
+    tips: Vec<(usize, u32, [f64; 2], [f64; 2])>,
+    /// Hash of the open-edge set at the last evaluation (re-evaluate only when it changes).
+    last_open: u64,
+    /// Per network node: on the domain's outer edge.
+    on_edge: Vec<bool>,
+    /// Triangle pairs sharing a mesh edge, with the network edge on it (`u32::MAX`: none).
+    pairs: Vec<(u32, u32, u32)>,
+    area: Vec<f64>,
+    pub report: FractureReport,
+}
+
+impl PathTracker {
+    pub fn new(model: &Model) -> PathTracker {
+        let net = &model.network;
+        let mesh = &model.mesh;
+        let scene = &model.scene.scene;
+        let mut on_edge_vertex = vec![false; mesh.points.len()];
+        for e in mesh.boundaries.values().flatten() {
+            on_edge_vertex[e[0] as usize] = true;
+            on_edge_vertex[e[1] as usize] = true;
+        }
+        let on_edge = net
+            .node_vertex
+            .iter()
+            .map(|&v| on_edge_vertex[v as usize])
+            .collect();
+        let mut tips = vec![];
+        for (i, f) in scene.fractures.iter().enumerate() {
+            for (end, other) in [(f.to, f.from), (f.from, f.to)] {
+                let Some((n, d)) = nearest_node(net, end) else {
+                    continue;
+                };
+                let scale = dist(f.from, f.to);
+                let v = net.node_vertex[n] as usize;
+                if d > 1e-6 * scale || net.node_hole[n].is_some() || on_edge_vertex[v] {
+                    continue;
+                }
+                let on_wall = scene
+                    .domain
+                    .holes
+                    .iter()
+                    .any(|h| (dist(end, h.center) - h.radius).abs() < 1e-6 * h.radius);
+                if on_wall {
+                    continue;
+                }
+                let dir = [(end[0] - other[0]) / scale, (end[1] - other[1]) / scale];
+                tips.push((i, n as u32, net.node_xy[n], dir));
+            }
+        }
+        // Interior mesh edges: the two triangles and the joint edge lying on it.
+        let mut joint_on: BTreeMap<(u32, u32), u32> = BTreeMap::new();
+        for (e, kind) in net.edge_kind.iter().enumerate() {
+            if matches!(kind, EdgeKind::Joint { .. }) {
+                let [a, b] = net.edge_nodes[e].map(|n| net.node_vertex[n as usize]);
+                joint_on.insert((a.min(b), a.max(b)), e as u32);
+            }
+        }
+        let mut first: BTreeMap<(u32, u32), u32> = BTreeMap::new();
+        let mut pairs = vec![];
+        for (t, tri) in mesh.triangles.iter().enumerate() {
+            for k in 0..3 {
+                let (a, b) = (tri[k], tri[(k + 1) % 3]);
+                let key = (a.min(b), a.max(b));
+                if let Some(t0) = first.remove(&key) {
+                    let e = joint_on.get(&key).copied().unwrap_or(u32::MAX);
+                    pairs.push((t0, t as u32, e));
+                } else {
+                    first.insert(key, t as u32);
+                }
+            }
+        }
+        let area = mesh
+            .triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|v| mesh.points[v as usize]);
+                0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1])).abs()
+            })
+            .collect();
+        let report = FractureReport {
+            tips: tips
+                .iter()
+                .map(|&(fracture, _, tip, direction)| TipPath {
+                    fracture,
+                    tip,
+                    direction,
+                    start: None,
+                    boundary: None,
+                    length: 0.0,
+                    end_deviation: 0.0,
+                    max_deviation: 0.0,
+                    chord_angle_deg: 0.0,
+                    points: vec![tip],
+                    s: vec![0.0],
+                    deviation: vec![0.0],
+                })
+                .collect(),
+            propagation_start: None,
+            cut: None,
+            pieces: vec![1.0],
+        };
+        PathTracker {
+            tips,
+            last_open: 0,
+            on_edge,
+            pairs,
+            area,
+            report,
+        }
+    }
+
+    /// Re-traces the paths if joints opened or closed since the last call.
+    pub fn update(&mut self, model: &Model, ex: &Exchange, step: u64, time: f64) {
+        let open = open_set_hash(&ex.broken);
+        if open == self.last_open {
+            return;
+        }
+        self.last_open = open;
+        let now = Event { step, time };
+        let net = &model.network;
+        let grown = |e: usize| {
+            ex.broken.get(e) == Some(&true)
+                && matches!(net.edge_kind[e], EdgeKind::Joint { preset: false, .. })
+        };
+        let mut adjacency: Vec<Vec<(u32, f64)>> = vec![vec![]; net.n_nodes()];
+        for e in (0..net.n_edges()).filter(|&e| grown(e)) {
+            let [a, b] = net.edge_nodes[e];
+            adjacency[a as usize].push((b, net.edge_length[e]));
+            adjacency[b as usize].push((a, net.edge_length[e]));
+        }
+        for (k, &(_, node, tip, dir)) in self.tips.iter().enumerate() {
+            let path = trace(&adjacency, net, node, dir);
+            let r = &mut self.report.tips[k];
+            r.points = path.iter().map(|&n| net.node_xy[n as usize]).collect();
+            r.s = arc_lengths(&r.points);
+            r.deviation = r
+                .points
+                .iter()
+                .map(|p| dir[0] * (p[1] - tip[1]) - dir[1] * (p[0] - tip[0]))
+                .collect();
+            r.length = *r.s.last().unwrap_or(&0.0);
+            r.end_deviation = *r.deviation.last().unwrap_or(&0.0);
+            r.max_deviation =
+                r.deviation
+                    .iter()
+                    .copied()
+                    .fold(0.0, |m: f64, d| if d.abs() > m.abs() { d } else { m });
+            let end = *r.points.last().unwrap_or(&tip);
+            let (along, across) = (
+                dir[0] * (end[0] - tip[0]) + dir[1] * (end[1] - tip[1]),
+                r.end_deviation,
+            );
+            r.chord_angle_deg = if r.length > 0.0 {
+                across.atan2(along).to_degrees()
+            } else {
+                0.0
+            };
+            if r.length > 0.0 && r.start.is_none() {
+                r.start = Some(now);
+            }
+            let end_node = *path.last().unwrap_or(&node) as usize;
+            if r.boundary.is_none() && r.length > 0.0 && self.on_edge[end_node] {
+                r.boundary = Some(now);
+            }
+        }
+        if self.report.propagation_start.is_none()
+            && self.report.tips.iter().any(|t| t.start.is_some())
+        {
+            self.report.propagation_start = Some(now);
+        }
+        self.report.pieces = self.pieces(ex);
+        if self.report.cut.is_none()
+            && self
+                .report
+                .pieces
+                .get(1)
+                .is_some_and(|&f| f >= CUT_FRACTION)
+        {
+            self.report.cut = Some(now);
+        }
+    }
+
+    /// The tracker's state for a restart file.
+    pub fn save_state(&self) -> serde_json::Value {
+        serde_json::json!({"report": self.report, "last_open": self.last_open})
+    }
+
+    /// Continues from [`Self::save_state`]; a state it cannot read re-traces from scratch at the
+    /// next window (only the first-event records would be lost, and a checkpoint of this build
+    /// always has them).
+    pub fn load_state(&mut self, state: serde_json::Value) {
+        if let Ok(r) = serde_json::from_value::<FractureReport>(state["report"].clone()) {
+            if r.tips.len() == self.report.tips.len() {
+                self.report = r;
+                self.last_open = state["last_open"].as_u64().unwrap_or(0);
+            }
+        }
+    }
+
+    /// Area fractions of the pieces the open joints cut the mesh into, largest first.
+    fn pieces(&self, ex: &Exchange) -> Vec<f64> {
+        let mut parent: Vec<u32> = (0..self.area.len() as u32).collect();
+        fn root(p: &mut [u32], mut i: u32) -> u32 {
+            while p[i as usize] != i {
+                p[i as usize] = p[p[i as usize] as usize];
+                i = p[i as usize];
+            }
+            i
+        }
+        for &(a, b, e) in &self.pairs {
+            if e != u32::MAX && ex.broken.get(e as usize) == Some(&true) {
+                continue;
+            }
+            let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
+            if ra != rb {
+                parent[ra.max(rb) as usize] = ra.min(rb);
+            }
+        }
+        let mut sums: BTreeMap<u32, f64> = BTreeMap::new();
+        for t in 0..self.area.len() as u32 {
+            *sums.entry(root(&mut parent, t)).or_default() += self.area[t as usize];
+        }
+        let total: f64 = self.area.iter().sum();
+        let mut f: Vec<f64> = sums.values().map(|a| a / total).collect();
+        f.sort_by(|a, b| b.total_cmp(a));
+        f
+    }
+}
+
+/// FNV-1a over the indices of the open edges (0 is never produced for a non-empty set in
+/// practice, and an empty set gives the offset basis, not 0), so the first call always traces.
+fn open_set_hash(open: &[bool]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for (i, _) in open.iter().enumerate().filter(|(_, &b)| b) {
+        for byte in (i as u64).to_le_bytes() {
+            h ^= byte as u64;
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    h
+}
+
+/// A PNG of every tip's deviation from its straight continuation against the arc length of
+/// its path.
+pub fn deviation_png(
+    model: &Model,
+    report: &FractureReport,
+    path: &std::path::Path,
+) -> fdem_scene::Result<()> {
+    let series = report
+        .tips
+        .iter()
+        .enumerate()
+        .map(|(k, t)| {
+            fdem_plot::Series::new(
+                format!(
+                    "fracture {} tip ({:.3}, {:.3})",
+                    t.fracture, t.tip[0], t.tip[1]
+                ),
+                t.s.iter()
+                    .copied()
+                    .zip(t.deviation.iter().copied())
+                    .collect(),
+                fdem_plot::Style::Line,
+                k,
+            )
+        })
+        .collect();
+    let plot = fdem_plot::Plot {
+        title: format!("{}: deviation of the grown paths", model.scene.name()),
+        x_label: "arc length from the preset tip, m".into(),
+        y_label: "deviation (left of the growth direction +), m".into(),
+        series,
+        ..Default::default()
+    };
+    fdem_plot::save_png(&plot, path, (900, 600)).map_err(fdem_scene::Error::Other)
+}
+
+/// The network node nearest to `p` and its distance, m.
+fn nearest_node(net: &fdem_scene::Network, p: [f64; 2]) -> Option<(usize, f64)> {
+    net.node_xy
+        .iter()
+        .enumerate()
+        .map(|(i, q)| (i, dist(*q, p)))
+        .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)))
+}
+
+/// Nodes from `start` to the reachable node farthest (straight line) from it, along the
+/// shortest route through nodes ahead of the tip (a non-negative component along `dir`, so
+/// the path cannot wander back to the other wing of its fracture along a parallel crack);
+/// `[start]` when nothing is reachable.
+fn trace(
+    adjacency: &[Vec<(u32, f64)>],
+    net: &fdem_scene::Network,
+    start: u32,
+    dir: [f64; 2],
+) -> Vec<u32> {
+    let origin = net.node_xy[start as usize];
+    let ahead = |n: u32| {
+        let p = net.node_xy[n as usize];
+        dir[0] * (p[0] - origin[0]) + dir[1] * (p[1] - origin[1]) >= 0.0
+    };
+    #[derive(PartialEq)]
+    struct Item(f64, u32);
+    impl Eq for Item {}
+    impl PartialOrd for Item {
+        fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+            Some(self.cmp(o))
+        }
+    }
+    impl Ord for Item {
+        // Min-heap on distance, ties by node id (deterministic).
+        fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+            o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
+        }
+    }
+    let mut best: BTreeMap<u32, (f64, u32)> = BTreeMap::new();
+    best.insert(start, (0.0, start));
+    let mut heap = BinaryHeap::from([Item(0.0, start)]);
+    while let Some(Item(d, n)) = heap.pop() {
+        if best.get(&n).is_some_and(|b| b.0 < d) {
+            continue;
+        }
+        for &(m, l) in adjacency[n as usize].iter().filter(|(m, _)| ahead(*m)) {
+            let dm = d + l;
+            if best.get(&m).is_none_or(|b| dm < b.0) {
+                best.insert(m, (dm, n));
+                heap.push(Item(dm, m));
+            }
+        }
+    }
+    let far = best
+        .keys()
+        .copied()
+        .max_by(|&a, &b| {
+            let (da, db) = (
+                dist(net.node_xy[a as usize], origin),
+                dist(net.node_xy[b as usize], origin),
+            );
+            da.total_cmp(&db).then(b.cmp(&a))
+        })
+        .unwrap_or(start);
+    let mut path = vec![far];
+    while let Some(&n) = path.last() {
+        if n == start {
+            break;
+        }
+        path.push(best[&n].1);
+    }
+    path.reverse();
+    path
+}
+
+fn arc_lengths(points: &[[f64; 2]]) -> Vec<f64> {
+    let mut s = Vec::with_capacity(points.len());
+    let mut acc = 0.0;
+    for (k, p) in points.iter().enumerate() {
+        if k > 0 {
+            acc += dist(points[k - 1], *p);
+        }
+        s.push(acc);
+    }
+    s
+}
+
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}

@@ -1,0 +1,162 @@
+//! The paper's cases in short (docs/paper-cases.md has the full-size runs): each test runs a
+//! coarsened copy of a shipped scene through `fdem run` and asserts the paper's qualitative
+//! finding from the fracture paths in summary.json (`coupler/src/paths.rs`); the path
+//! measurement itself is checked on a fracture that cuts to a free edge.
+
+mod common;
+use common::{fdem, ok, root, tmp};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+/// Runs `scene` (a shipped scene with text replacements applied) and returns summary.json.
+fn run(name: &str, scene: &str, replace: &[(&str, &str)]) -> Value {
+    let dir = tmp(&format!("paper-{name}"));
+    let mut text = std::fs::read_to_string(root().join(scene)).unwrap();
+    for (from, to) in replace {
+        assert!(text.contains(from), "{scene}: no `{from}` to replace");
+        text = text.replacen(from, to, 1);
+    }
+    let s: PathBuf = dir.join(format!("{name}.toml"));
+    std::fs::write(&s, text).unwrap();
+    let out = dir.join("out");
+    ok(&fdem(&[
+        "run",
+        s.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]));
+    summary(&out)
+}
+
+fn summary(out: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+}
+
+fn tips(s: &Value) -> &Vec<Value> {
+    s["fractures"]["tips"].as_array().unwrap()
+}
+
+fn f(v: &Value) -> f64 {
+    v.as_f64().unwrap()
+}
+
+#[test]
+fn a_fracture_cutting_to_a_free_edge_is_traced_to_it() {
+    // hard/to_boundary: preset crack x ∈ [−0.05, 0.05] on y = 0, joints in a strip running to
+    // the free right edge only, so the crack reaches x = 0.5 without cutting the body in two.
+    let s = run("to-boundary", "scenes/hard/to_boundary.toml", &[]);
+    let t = tips(&s);
+    assert_eq!(t.len(), 2, "two tips of one preset fracture");
+    let right = t.iter().find(|t| f(&t["tip"][0]) > 0.0).unwrap();
+    assert!(
+        right["start"]["step"].as_u64().is_some(),
+        "the right tip grew"
+    );
+    assert!(
+        right["boundary"]["step"].as_u64().is_some(),
+        "and reached the edge"
+    );
+    let end = right["points"].as_array().unwrap().last().unwrap();
+    assert!(
+        (f(&end[0]) - 0.5).abs() < 1e-9,
+        "path ends on x = 0.5: {end}"
+    );
+    // Straight growth along y = 0 (joints only within |y| ≤ 0.03 m).
+    assert!(f(&right["max_deviation"]).abs() <= 0.03 + 1e-9);
+    assert!(
+        f(&right["length"]) >= 0.45 - 0.02,
+        "arc length {}",
+        right["length"]
+    );
+    // The strip ends at x = −0.4 inside the body: not cut (loose fragments of the strip do not
+    // count: every piece but the largest is far below 5 % of the area).
+    assert!(s["fractures"]["cut"].is_null());
+    let pieces = s["fractures"]["pieces"].as_array().unwrap();
+    assert!(f(&pieces[0]) > 0.9, "pieces {pieces:?}");
+    assert!(
+        pieces.get(1).is_none_or(|p| f(p) < 0.05),
+        "pieces {pieces:?}"
+    );
+    let start = &s["fractures"]["propagation_start"];
+    assert!(f(&start["step"]) >= 1.0 && f(&start["time"]) > 0.0);
+}
+
+/// Validation 2 on a mesh twice as coarse (0.75 → 1.5 mm at the fractures, 2.15 → 4 mm away).
+fn validation2(model: u32) -> Value {
+    run(
+        &format!("validation2-{model}"),
+        &format!("scenes/validation2_model{model}.toml"),
+        &[
+            ("size = 0.00215", "size = 0.004"),
+            ("size_near = 0.00075", "size_near = 0.0015"),
+        ],
+    )
+}
+
+/// Angle of a tip's path end from the x axis, degrees in [0, 90] (0 = along x, 90 = along y),
+/// from the chord of its last `tail` m.
+fn end_angle_from_x(tip: &Value, tail: f64) -> f64 {
+    let pts = tip["points"].as_array().unwrap();
+    let s = tip["s"].as_array().unwrap();
+    let end = pts.len() - 1;
+    let total = f(&s[end]);
+    let k = (0..end)
+        .rev()
+        .find(|&k| total - f(&s[k]) >= tail)
+        .unwrap_or(0);
+    let (dx, dy) = (
+        f(&pts[end][0]) - f(&pts[k][0]),
+        f(&pts[end][1]) - f(&pts[k][1]),
+    );
+    dy.abs().atan2(dx.abs()).to_degrees()
+}
+
+#[test]
+fn validation2_model1_follows_the_preset_direction_and_cuts_the_sample_and_model2_turns_toward_y_later(
+) {
+    let one = validation2(1);
+    let two = validation2(2);
+    for (name, s) in [("model I", &one), ("model II", &two)] {
+        let t = tips(s);
+        assert_eq!(t.len(), 2, "{name}: the two preset tips");
+        for tip in t {
+            assert!(!tip["start"].is_null(), "{name}: tip {} grew", tip["tip"]);
+            assert!(
+                !tip["boundary"].is_null(),
+                "{name}: tip {} reached the edge",
+                tip["tip"]
+            );
+        }
+        assert!(
+            !s["fractures"]["cut"].is_null(),
+            "{name}: the sample is cut"
+        );
+    }
+    // Model I: along the preset 30° (the chord from the tip to the edge within 10°).
+    for tip in tips(&one) {
+        let a = f(&tip["chord_angle_deg"]);
+        assert!(
+            a.abs() < 10.0,
+            "model I tip {}: chord {a}° off the preset direction",
+            tip["tip"]
+        );
+    }
+    // Model II: both turn toward y (σ_H): to the left of the growth direction (counter-
+    // clockwise from 30° and from 210°), by more than 10°, and end steeper than 45°.
+    for tip in tips(&two) {
+        let a = f(&tip["chord_angle_deg"]);
+        assert!(a > 10.0, "model II tip {}: chord {a}°", tip["tip"]);
+        let end = end_angle_from_x(tip, 0.01);
+        assert!(
+            end > 45.0,
+            "model II tip {}: last 10 mm at {end}° from x",
+            tip["tip"]
+        );
+    }
+    // Confinement makes initiation and the cut later (the paper: steps 3000 → 4000, 12000 →
+    // 15000).
+    let time = |s: &Value, k: &str| f(&s["fractures"][k]["time"]);
+    assert!(time(&two, "propagation_start") > time(&one, "propagation_start"));
+    assert!(time(&two, "cut") > time(&one, "cut"));
+}
