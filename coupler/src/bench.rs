@@ -37,7 +37,7 @@ fn package(scene: &Path, dir: &Path) -> Result<f64> {
 
 const SCENE: &str = "simulfrac_one_well_iso.toml";
 const STEPS: u64 = 1000;
-/// Sync windows: every step (the worst case for the exchange) and the scene's own k.
+/// Sync windows: every step (the worst case for the exchange, and the scene's own) and k = 10.
 const SYNC: [u64; 2] = [1, 10];
 const REPEATS: usize = 3;
 

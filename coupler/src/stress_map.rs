@@ -7,7 +7,7 @@ use fdem_scene::{Model, Result};
 use std::path::Path;
 
 /// Ticks across the view's width (one per bin, at the lowest-numbered triangle in it).
-const TICKS_ACROSS: usize = 36;
+const TICKS_ACROSS: usize = 24;
 
 /// σ₁ = −(smallest eigenvalue) of a tension-positive stress [σxx, σyy, σxy], Pa, and the unit
 /// direction of that principal axis.
