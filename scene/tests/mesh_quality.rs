@@ -125,3 +125,75 @@ fn paper_scene_counts_near_the_paper() {
         "validation 2: {n} triangles vs the paper's 11502"
     );
 }
+
+/// A scaled-down §6.1 layout: a joint zone meshed at `zone_size`, one well joining two preset
+/// fractures, graded to `size` outside.
+const ZONE: &str = r#"
+[domain]
+origin = [-10.0, -10.0]
+width = 20.0
+height = 20.0
+[mesh]
+size = 1.0
+size_near = 0.1
+grading = 0.15
+zone_size = 0.14
+[solid]
+density = 2600.0
+young = 30.0e9
+poisson = 0.35
+[joints]
+zones = [[[-2.5, -2.5], [2.5, -2.5], [2.5, 2.5], [-2.5, 2.5]]]
+tensile_strength = 0.3e6
+cohesion = 1.0e6
+friction_angle = 32.0
+GI = 1.0
+GII = 10.0
+[[fractures]]
+from = [-1.25, -0.5]
+to = [-1.25, 0.5]
+[[fractures]]
+from = [1.25, -0.5]
+to = [1.25, 0.5]
+[[wells]]
+points = [[-1.25, 0.0], [1.25, 0.0]]
+"#;
+
+#[test]
+fn smallest_edge_is_a_fraction_of_the_local_size() {
+    let m = model(ZONE);
+    let q = Quality::of(&m.mesh, 25.0);
+    // The explicit solid's step follows the shortest edge. Before the mesher's spacing rule the
+    // centroids of neighbouring faces landed on top of each other and the angle refinement
+    // filled those spots with edges of 0.24 size_near (0.09 size_near on the §6.1 scene); no
+    // inserted point is now closer than 0.55 h to another, so 0.5 size_near must hold.
+    assert!(q.min_edge >= 0.5 * 0.1, "{q:?}");
+    assert_eq!(q.fraction_below_min_angle, 0.0, "{q:?}");
+    // Triangle count of an equilateral-ish mesh at that size field: 10 350 (±10 %).
+    assert!(
+        (9300..11400).contains(&q.n_triangles),
+        "{} triangles",
+        q.n_triangles
+    );
+    // Fractures and the well keep their even division at size_near: nothing split them.
+    let len = |e: &[u32; 2]| {
+        let (a, b) = (m.mesh.points[e[0] as usize], m.mesh.points[e[1] as usize]);
+        (a[0] - b[0]).hypot(a[1] - b[1])
+    };
+    for chain in m.mesh.fractures.iter().chain(&m.mesh.wells) {
+        let total: f64 = chain.iter().map(len).sum();
+        let step = total / chain.len() as f64;
+        assert!((step - 0.1).abs() < 1e-9, "step {step}");
+        assert!(chain.iter().all(|e| (len(e) - step).abs() < 1e-9));
+    }
+    assert_eq!(m.mesh.fractures[0].len(), 10);
+    assert_eq!(m.mesh.wells[0].len(), 25);
+}
+
+#[test]
+fn graded_zone_mesh_is_deterministic() {
+    let a = model(ZONE);
+    let b = model(ZONE);
+    assert_eq!(a.mesh, b.mesh);
+    assert_eq!(a.mesh.hash(), b.mesh.hash());
+}

@@ -2,20 +2,42 @@
 //!
 //! Steps: (1) the domain sides, hole polygons, fractures and wells become line pieces, split at
 //! their mutual crossings so that no two constraints cross; (2) each piece is divided following
-//! the size field; (3) faces larger than the local size get their centroid inserted until none is
-//! (spade's `refine` has no size field); (4) `refine` enforces the minimum angle; (5) faces inside
-//! holes are dropped, vertices renumbered in insertion order, and the tagged edges recovered
-//! geometrically (refinement splits constraint edges and drops their tags).
+//! the size field; (3) one layer of points is placed over every piece, then faces larger than
+//! the local size get their circumcentre inserted until none is (spade's `refine` has no size
+//! field), every new point keeping a minimum distance from all vertices (`SPACING`) and out of
+//! the constraint pieces' diametral circles; (4) `refine` enforces the minimum angle; (5) faces
+//! inside holes are dropped, vertices renumbered in insertion order, and the tagged edges
+//! recovered geometrically (refinement splits constraint edges and drops their tags).
 //! Every step runs in a fixed order, so the same scene gives the same mesh, node for node.
 
 use super::Mesh;
 use crate::error::Result;
 use crate::load::LoadedScene;
 use spade::{
-    AngleLimit, ConstrainedDelaunayTriangulation, Point2, RefinementParameters, Triangulation,
+    handles::FixedVertexHandle, AngleLimit, ConstrainedDelaunayTriangulation, Point2,
+    RefinementParameters, Triangulation,
 };
+use std::collections::BTreeMap;
 
 type Cdt = ConstrainedDelaunayTriangulation<Point2<f64>>;
+
+/// A face is refined while its circumradius exceeds this fraction of the local size h (at its
+/// centroid): 1/√3, the circumradius of the equilateral triangle of edge h, so no face is
+/// larger than the triangle the size field asks for. The finished faces lie between that and
+/// about half of it (mean edge ≈ 0.75 h).
+const MAX_RADIUS: f64 = 0.577_350_269_189_625_8;
+
+/// No point is inserted closer than this fraction of h (at the point) to an existing vertex,
+/// which bounds the smallest edge from below. Without it the centroids of neighbouring faces
+/// landed almost on top of each other and the angle refinement filled those spots with edges
+/// 10–30 times shorter than h (the explicit solid's step is set by the shortest edge). Kept
+/// below `MAX_RADIUS`: a circumcentre is at least the circumradius from every vertex it sees,
+/// so the rule only rejects points crowding each other within a pass or across a wall.
+const SPACING: f64 = 0.55;
+
+/// Passes of the size refinement before it stops (each pass roughly halves the faces it
+/// refines; the shipped scenes need 7–12).
+const MAX_PASSES: usize = 100;
 
 /// Target element size h(x) = min(size, size_near + grading · distance to the nearest feature).
 #[derive(Debug, Clone)]
@@ -216,44 +238,40 @@ pub fn mesh_scene_geometry(scene: &LoadedScene) -> Result<Mesh> {
         }
     }
 
-    // Hole polygons: uniform angles plus the angles where features end on the circle.
+    // Hole polygons: the points where features end on the wall are polygon vertices, and each
+    // arc between two of them is divided evenly (a uniform polygon that merely skipped the
+    // points next to a feature end would leave a short wall edge there).
     let mut hole_polys: Vec<Vec<[f64; 2]>> = vec![];
     for (h, hole) in s.domain.holes.iter().enumerate() {
         let c = hole.center;
+        let tau = 2.0 * std::f64::consts::PI;
         let n = if hole.segments > 0 {
             hole.segments
         } else {
             let h_wall = field.at([c[0] + hole.radius, c[1]]);
-            ((2.0 * std::f64::consts::PI * hole.radius / h_wall).ceil() as usize).max(12)
+            ((tau * hole.radius / h_wall).ceil() as usize).max(12)
         };
-        let step = 2.0 * std::f64::consts::PI / n as f64;
-        let mut extra: Vec<(f64, [f64; 2])> = vec![];
+        let mut fixed: Vec<(f64, [f64; 2])> = vec![];
         for l in &lines[4..n_features] {
             for p in [l.a, l.b] {
                 if (dist(p, c) - hole.radius).abs() < 1e-6 * hole.radius {
-                    extra.push((
-                        (p[1] - c[1])
-                            .atan2(p[0] - c[0])
-                            .rem_euclid(2.0 * std::f64::consts::PI),
-                        p,
-                    ));
+                    fixed.push(((p[1] - c[1]).atan2(p[0] - c[0]).rem_euclid(tau), p));
                 }
             }
         }
-        let mut pts: Vec<(f64, [f64; 2])> = (0..n)
-            .map(|k| k as f64 * step)
-            .filter(|a| extra.iter().all(|(e, _)| angle_gap(*a, *e) > 0.3 * step))
-            .map(|a| {
-                (
-                    a,
-                    [c[0] + hole.radius * a.cos(), c[1] + hole.radius * a.sin()],
-                )
-            })
-            .collect();
-        pts.extend(extra);
-        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-        pts.dedup_by(|a, b| dist(a.1, b.1) < tol);
-        let poly: Vec<[f64; 2]> = pts.into_iter().map(|(_, p)| p).collect();
+        fixed.sort_by(|a, b| a.0.total_cmp(&b.0));
+        fixed.dedup_by(|a, b| dist(a.1, b.1) < tol);
+        let on_wall = |a: f64| [c[0] + hole.radius * a.cos(), c[1] + hole.radius * a.sin()];
+        let mut poly: Vec<[f64; 2]> = vec![];
+        if fixed.is_empty() {
+            poly.extend((0..n).map(|k| on_wall(k as f64 * tau / n as f64)));
+        }
+        for (k, &(a, p)) in fixed.iter().enumerate() {
+            let b = fixed.get(k + 1).map_or(fixed[0].0 + tau, |f| f.0);
+            let m = ((b - a) / tau * n as f64).round().max(1.0) as usize;
+            poly.push(p);
+            poly.extend((1..m).map(|j| on_wall(a + (b - a) * j as f64 / m as f64)));
+        }
         for k in 0..poly.len() {
             lines.push(Line {
                 a: poly[k],
@@ -301,11 +319,22 @@ pub fn mesh_scene_geometry(scene: &LoadedScene) -> Result<Mesh> {
     let in_hole = |p: [f64; 2]| hole_polys.iter().any(|poly| point_in_polygon(p, poly));
     let max_tris = s.mesh.max_triangles;
 
+    // Every point inserted from here on keeps a distance from all vertices and stays out of the
+    // diametral circles of the constraint pieces (see `SPACING` and `Pieces`).
+    let pieces = Pieces::new(&lines, &chains);
+    let mut spacing = Spacing::new(
+        0.5 * field.size_near.min(field.size),
+        field.size.max(field.zone_size),
+    );
+    for p in chains.iter().flatten() {
+        spacing.insert(*p);
+    }
+    let inside = |p: [f64; 2]| p[0] > x0 && p[0] < x1 && p[1] > y0 && p[1] < y1 && !in_hole(p);
+
     // One layer of points at the apex of the equilateral triangle over every constraint piece,
     // on both sides: triangles along fractures and walls start well shaped, so the angle
     // refinement rarely needs to split a constraint edge (which would break the even spacing).
-    let mut layer = Grid::new(field.size_near.min(field.size));
-    for (li, chain) in chains.iter().enumerate() {
+    for chain in &chains {
         for w in chain.windows(2) {
             let (a, b) = (w[0], w[1]);
             let len = dist(a, b);
@@ -317,74 +346,72 @@ pub fn mesh_scene_geometry(scene: &LoadedScene) -> Result<Mesh> {
             for side in [1.0, -1.0] {
                 let h = 0.5 * 3f64.sqrt() * len;
                 let p = [m[0] + side * h * n[0], m[1] + side * h * n[1]];
-                let clear = 0.45 * len;
-                let inside = p[0] > x0 + clear
-                    && p[0] < x1 - clear
-                    && p[1] > y0 + clear
-                    && p[1] < y1 - clear;
-                if !inside || in_hole(p) {
-                    continue;
+                if inside(p) && !pieces.encroached(p) && !spacing.any_within(p, SPACING * len) {
+                    spacing.insert(p);
+                    cdt.insert(Point2::new(p[0], p[1]))
+                        .map_err(|e| insert_error(scene, e))?;
                 }
-                let near_line = lines
-                    .iter()
-                    .enumerate()
-                    .any(|(k, l)| k != li && dist_to_segment(p, l.a, l.b) < clear);
-                if near_line || layer.any_within(p, 0.6 * len) {
-                    continue;
-                }
-                layer.insert(p);
-                cdt.insert(Point2::new(p[0], p[1])).map_err(|e| {
-                    scene.error(
-                        "mesh",
-                        format!("the mesher could not insert a point: {e:?}"),
-                    )
-                })?;
             }
         }
     }
 
-    // Graded size: insert centroids of faces longer than 1.3 × the local target size.
-    for _pass in 0..60 {
-        let mut new_points = vec![];
+    // Graded size (spade's `refine` has no size field): a face whose circumradius exceeds
+    // `MAX_RADIUS` h gets a point at its circumcentre (or, where that is unusable, its
+    // centroid), pass after pass until none does. The candidates of a pass are taken largest
+    // first and each must keep `SPACING` h from every vertex, the pass's earlier ones
+    // included: two neighbouring faces would otherwise put their points almost on top of each
+    // other, and the angle refinement would then fill that spot with tiny triangles.
+    for _pass in 0..MAX_PASSES {
+        // (ratio, point, a vertex of the face as the insertion's search hint)
+        let mut candidates: Vec<(f64, [f64; 2], FixedVertexHandle)> = vec![];
         for f in cdt.inner_faces() {
-            let v = f.vertices().map(|v| {
-                let p = v.position();
-                [p.x, p.y]
-            });
+            let v = f.positions().map(|q| [q.x, q.y]);
             let c = [
                 (v[0][0] + v[1][0] + v[2][0]) / 3.0,
                 (v[0][1] + v[1][1] + v[2][1]) / 3.0,
             ];
-            let longest = dist(v[0], v[1]).max(dist(v[1], v[2])).max(dist(v[2], v[0]));
-            if longest <= 1.3 * field.at(c) || in_hole(c) {
+            if in_hole(c) {
                 continue;
             }
-            // A point inside the diametral circle of a constraint edge would make the angle
-            // refinement split that edge; leave such faces to the neighbours' insertions.
-            let encroaches = f.adjacent_edges().iter().any(|e| {
-                cdt.is_constraint_edge(e.as_undirected().fix()) && {
-                    let [a, b] = e.vertices().map(|v| [v.position().x, v.position().y]);
-                    let m = lerp(a, b, 0.5);
-                    dist(c, m) < 0.5 * dist(a, b)
-                }
-            });
-            if !encroaches {
-                new_points.push(c);
+            let (cc, r2) = f.circumcircle();
+            let ratio = r2.sqrt() / field.at(c);
+            if ratio <= MAX_RADIUS {
+                continue;
+            }
+            let cc = [cc.x, cc.y];
+            let usable = |p: [f64; 2]| inside(p) && !pieces.encroached(p);
+            let hint = f.vertices()[0].fix();
+            if usable(cc) && !pieces.crosses(c, cc) {
+                candidates.push((ratio, cc, hint));
+            } else if usable(c) {
+                candidates.push((ratio, c, hint));
             }
         }
-        if new_points.is_empty() {
+        // Accept the largest faces first (a stable sort: equal ratios keep spade's face order,
+        // so the result is deterministic), then insert in face order, which keeps consecutive
+        // insertions close together.
+        let mut order: Vec<usize> = (0..candidates.len()).collect();
+        order.sort_by(|&a, &b| candidates[b].0.total_cmp(&candidates[a].0));
+        let mut accepted = vec![false; candidates.len()];
+        for k in order {
+            let p = candidates[k].1;
+            if !spacing.any_within(p, SPACING * field.at(p)) {
+                spacing.insert(p);
+                accepted[k] = true;
+            }
+        }
+        let n_accepted = accepted.iter().filter(|a| **a).count();
+        if n_accepted == 0 {
             break;
         }
-        if 2 * (cdt.num_vertices() + new_points.len()) > max_tris {
+        if 2 * (cdt.num_vertices() + n_accepted) > max_tris {
             return Err(too_many(scene, max_tris));
         }
-        for c in new_points {
-            cdt.insert(Point2::new(c[0], c[1])).map_err(|e| {
-                scene.error(
-                    "mesh",
-                    format!("the mesher could not insert a point: {e:?}"),
-                )
-            })?;
+        for (k, (_, p, hint)) in candidates.into_iter().enumerate() {
+            if accepted[k] {
+                cdt.insert_with_hint(Point2::new(p[0], p[1]), hint)
+                    .map_err(|e| insert_error(scene, e))?;
+            }
         }
     }
 
@@ -484,16 +511,18 @@ pub fn mesh_scene_geometry(scene: &LoadedScene) -> Result<Mesh> {
     Ok(mesh)
 }
 
+fn insert_error(scene: &LoadedScene, e: spade::InsertionError) -> crate::error::Error {
+    scene.error(
+        "mesh",
+        format!("the mesher could not insert a point: {e:?}"),
+    )
+}
+
 fn too_many(scene: &LoadedScene, max: usize) -> crate::error::Error {
     scene.error(
         "mesh.size",
         format!("the mesh would exceed mesh.max_triangles = {max}; increase mesh.size / mesh.size_near or raise the limit"),
     )
-}
-
-fn angle_gap(a: f64, b: f64) -> f64 {
-    let d = (a - b).rem_euclid(2.0 * std::f64::consts::PI);
-    d.min(2.0 * std::f64::consts::PI - d)
 }
 
 /// Pushes the points of [a, b) spaced by the size field (the last point b is not pushed).
@@ -535,38 +564,94 @@ pub fn point_in_polygon(p: [f64; 2], poly: &[[f64; 2]]) -> bool {
     inside
 }
 
-/// Points bucketed on a square grid, for "is there a point within r" queries.
-struct Grid {
+/// Vertex positions bucketed on square grids of cell c, 2c, 4c, …, for "is any vertex closer
+/// than r to p" with r anywhere between c and the coarsest mesh size: a query reads the 3 × 3
+/// cells of the finest level whose cell is at least r, so its cost does not grow with r / c.
+/// Buckets are only looked up, never iterated, so the answer does not depend on map order.
+struct Spacing {
+    /// Cell of the finest level, m.
     cell: f64,
-    buckets: std::collections::BTreeMap<(i64, i64), Vec<[f64; 2]>>,
+    levels: Vec<Buckets>,
 }
 
-impl Grid {
-    fn new(cell: f64) -> Self {
-        Grid {
+/// Points by grid cell (column, row).
+type Buckets = BTreeMap<(i64, i64), Vec<[f64; 2]>>;
+
+impl Spacing {
+    /// Levels from `cell` up to the first one at least `r_max` (both m).
+    fn new(cell: f64, r_max: f64) -> Self {
+        let n = (r_max / cell).log2().ceil().max(0.0) as usize + 1;
+        Spacing {
             cell,
-            buckets: Default::default(),
+            levels: vec![BTreeMap::new(); n],
         }
     }
-    fn key(&self, p: [f64; 2]) -> (i64, i64) {
-        (
-            (p[0] / self.cell).floor() as i64,
-            (p[1] / self.cell).floor() as i64,
-        )
+    fn key(p: [f64; 2], cell: f64) -> (i64, i64) {
+        ((p[0] / cell).floor() as i64, (p[1] / cell).floor() as i64)
     }
     fn insert(&mut self, p: [f64; 2]) {
-        let k = self.key(p);
-        self.buckets.entry(k).or_default().push(p);
+        let mut cell = self.cell;
+        for level in &mut self.levels {
+            level.entry(Self::key(p, cell)).or_default().push(p);
+            cell *= 2.0;
+        }
     }
+    /// Is a stored point closer than `r` (m) to `p`?
     fn any_within(&self, p: [f64; 2], r: f64) -> bool {
-        let (i, j) = self.key(p);
-        let reach = (r / self.cell).ceil() as i64;
+        let k = ((r / self.cell).log2().ceil().max(0.0) as usize).min(self.levels.len() - 1);
+        let cell = self.cell * 2f64.powi(k as i32);
+        let (i, j) = Self::key(p, cell);
+        let reach = (r / cell).ceil() as i64;
         (i - reach..=i + reach).any(|a| {
             (j - reach..=j + reach).any(|b| {
-                self.buckets
+                self.levels[k]
                     .get(&(a, b))
                     .is_some_and(|v| v.iter().any(|q| dist(*q, p) < r))
             })
         })
+    }
+}
+
+/// The constraint pieces (each line divided by the size field), for the two questions asked of
+/// every inserted point: does it encroach a piece — lie inside the piece's diametral circle,
+/// which makes spade's angle refinement split that piece and break the even spacing along
+/// fractures, wells and walls — and does the segment from a face to its circumcentre cross a
+/// constraint (a circumcentre behind a wall is no point of that face).
+struct Pieces<'a> {
+    lines: &'a [Line],
+    /// Per line, its division points in order (the same index as `lines`).
+    chains: &'a [Vec<[f64; 2]>],
+    /// Per line, half its longest piece, m: no point farther than this from the line encroaches.
+    reach: Vec<f64>,
+}
+
+impl<'a> Pieces<'a> {
+    fn new(lines: &'a [Line], chains: &'a [Vec<[f64; 2]>]) -> Self {
+        let reach = chains
+            .iter()
+            .map(|c| {
+                c.windows(2)
+                    .map(|w| 0.5 * dist(w[0], w[1]))
+                    .fold(0.0, f64::max)
+            })
+            .collect();
+        Pieces {
+            lines,
+            chains,
+            reach,
+        }
+    }
+    fn encroached(&self, p: [f64; 2]) -> bool {
+        self.lines.iter().enumerate().any(|(k, l)| {
+            dist_to_segment(p, l.a, l.b) < self.reach[k]
+                && self.chains[k]
+                    .windows(2)
+                    .any(|w| dist(p, lerp(w[0], w[1], 0.5)) < 0.5 * dist(w[0], w[1]))
+        })
+    }
+    fn crosses(&self, p: [f64; 2], q: [f64; 2]) -> bool {
+        self.lines
+            .iter()
+            .any(|l| crossing(p, q, l.a, l.b).is_some())
     }
 }
