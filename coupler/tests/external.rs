@@ -22,6 +22,11 @@ use fdem_scene::Model;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
+/// Network of flow1d.toml, which the scripted participants below answer for: its fracture (1 m
+/// at 0.02 m) has 50 edges and 51 nodes.
+const N_EDGES: usize = 50;
+const N_NODES: usize = 51;
+
 fn scene(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../scenes")
@@ -456,7 +461,7 @@ fn garbage_on_stdout_is_an_error() {
     assert_mentions(&e, &["`get`", "not JSON", "p = 3"]);
     // The participant is closed now: a further request fails at once.
     let e = p
-        .set_inputs(&Exchange::sized(52, 53))
+        .set_inputs(&Exchange::sized(N_EDGES, N_NODES))
         .unwrap_err()
         .to_string();
     assert_mentions(&e, &["`set`", "closed", "`get` failed"]);
@@ -464,7 +469,7 @@ fn garbage_on_stdout_is_an_error() {
 
 #[test]
 fn a_wrong_length_or_name_is_an_error() {
-    // 1 pressure value for a 53-node network.
+    // 1 pressure value for a 51-node network.
     let one = r#"printf '{"ok":true,"arrays":[{"name":"pressure","len":1}]}\n\000\000\000\000\000\000\000\000'"#;
     let mut p = try_spawn(
         &scripted(&format!("read l; {one}; cat >/dev/null")),
@@ -475,7 +480,7 @@ fn a_wrong_length_or_name_is_an_error() {
         .get_outputs(&mut Exchange::default())
         .unwrap_err()
         .to_string();
-    assert_mentions(&e, &["`get`", "`pressure` has 1 values", "needs 53"]);
+    assert_mentions(&e, &["`get`", "`pressure` has 1 values", "needs 51"]);
     let other = r#"printf '{"ok":true,"arrays":[{"name":"presure","len":0}]}\n'"#;
     let mut p = try_spawn(
         &scripted(&format!("read l; {other}; cat >/dev/null")),
@@ -488,7 +493,7 @@ fn a_wrong_length_or_name_is_an_error() {
         .to_string();
     assert_mentions(&e, &["`get`", "presure", "asked for"]);
     // A payload shorter than announced, then exit.
-    let short = r#"printf '{"ok":true,"arrays":[{"name":"pressure","len":53}]}\n\000\000'"#;
+    let short = r#"printf '{"ok":true,"arrays":[{"name":"pressure","len":51}]}\n\000\000'"#;
     let mut p = try_spawn(
         &scripted(&format!("read l; {short}")),
         Duration::from_secs(30),
@@ -566,9 +571,9 @@ while read l; do
   esac
 done
 exit 1"#
-        .replace("SET_BYTES", &(4 * 8 * 52).to_string())
-        .replace("N_NODES", "53")
-        .replace("GET_BYTES", &(8 * 53).to_string());
+        .replace("SET_BYTES", &(4 * 8 * N_EDGES).to_string())
+        .replace("N_NODES", &N_NODES.to_string())
+        .replace("GET_BYTES", &(8 * N_NODES).to_string());
     let t = Instant::now();
     let mut p = try_spawn(&script, Duration::from_secs(30)).unwrap();
     assert_eq!(p.name(), "zero.sh");
@@ -577,10 +582,10 @@ exit 1"#
         "{}",
         p.label()
     );
-    let mut ex = Exchange::sized(52, 53);
+    let mut ex = Exchange::sized(N_EDGES, N_NODES);
     ex.pressure[0] = 1.0;
     p.get_outputs(&mut ex).unwrap();
-    assert_eq!(ex.pressure, vec![0.0; 53]);
+    assert_eq!(ex.pressure, vec![0.0; N_NODES]);
     for k in 1..=3 {
         assert_eq!(p.step(&ex).unwrap(), None, "a fluid proposes no step");
         p.set_inputs(&ex).unwrap();
@@ -592,10 +597,10 @@ exit 1"#
     }
     // Our own size check runs before anything is sent.
     let e = p
-        .set_inputs(&Exchange::sized(51, 53))
+        .set_inputs(&Exchange::sized(N_EDGES - 1, N_NODES))
         .unwrap_err()
         .to_string();
-    assert_mentions(&e, &["`set`", "`aperture_start` has 51 values", "needs 52"]);
+    assert_mentions(&e, &["`set`", "`aperture_start` has 49 values", "needs 50"]);
     // The participant is closed after an error; finishing it then is a no-op.
     p.finish().unwrap();
     // A clean session ends with status 0.
@@ -615,20 +620,22 @@ while read l; do
     *'"cmd":"step"'*) head -c P_BYTES >/dev/null; echo '{"ok":true,"dt":2.5e-7,"dt_bits":"3e90c6f7a0b5ed8d"}';;
     *'"cmd":"set"'*) head -c P_BYTES >/dev/null; echo '{"ok":true}';;
     *'"cmd":"advance"'*) echo '{"ok":true,"diagnostics":{"broken":0,"kinetic_energy":0.0}}';;
-    *'"cmd":"get"'*) echo '{"ok":true,"arrays":[{"name":"aperture_start","len":52},{"name":"aperture_end","len":52},{"name":"edge_length","len":52},{"name":"broken","len":52}]}'; head -c E4_BYTES /dev/zero;;
+    *'"cmd":"get"'*) echo '{"ok":true,"arrays":[{"name":"aperture_start","len":N_EDGES},{"name":"aperture_end","len":N_EDGES},{"name":"edge_length","len":N_EDGES},{"name":"broken","len":N_EDGES}]}'; head -c E4_BYTES /dev/zero;;
     *'"cmd":"end"'*) echo '{"ok":true}'; exit 0;;
     *) echo '{"ok":false,"error":"what?"}';;
   esac
 done
 exit 1"#
-        .replace("P_BYTES", &(8 * 53).to_string())
-        .replace("E4_BYTES", &(4 * 8 * 52).to_string());
+        .replace("P_BYTES", &(8 * N_NODES).to_string())
+        .replace("E4_BYTES", &(4 * 8 * N_EDGES).to_string())
+        .replace("N_EDGES", &N_EDGES.to_string());
     let path = scene("flow1d.toml");
     let model = Model::load(&path).unwrap();
     let net = network_file(&model, "solid");
-    let mut p = ExternalParticipant::spawn(&script, Role::Solid, &path, &net, 53, 52).unwrap();
+    let mut p =
+        ExternalParticipant::spawn(&script, Role::Solid, &path, &net, N_NODES, N_EDGES).unwrap();
     assert_eq!(p.role(), Role::Solid);
-    let mut ex = Exchange::sized(52, 53);
+    let mut ex = Exchange::sized(N_EDGES, N_NODES);
     ex.broken[3] = true;
     ex.edge_length[3] = 1.0;
     p.get_outputs(&mut ex).unwrap();
