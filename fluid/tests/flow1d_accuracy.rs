@@ -1,6 +1,9 @@
 //! flow1d (paper §5.1) at h = 0.02 m against the series solution: L2 relative error ≤ 1 % at
 //! t = 0.6 ms and 2.4 ms for both schemes (implicit at 10× the explicit critical step), and the
-//! implicit scheme at 100× the critical step stays stable (p within [0, p0]) with L2 error ≤ 2 %.
+//! implicit scheme at 100× the critical step stays stable (p within [0, p0]) with L2 error ≤ 4 %.
+//! (≤ 2 % held while the mesher split two fracture edges near the ends: their half length made
+//! the critical step, ∝ L², 4× shorter; on the even division 100× is a 4× longer step and
+//! backward Euler's first-order error grows with it, 0.93 % → 3.5 % at 0.6 ms.)
 use fdem_fluid::verify::{model, run, Setting, IMPLICIT_DT_FACTOR, L2_TOL, STIFF_DT_FACTOR, TIMES};
 use fdem_scene::scene::FluidScheme;
 
@@ -11,7 +14,7 @@ fn flow1d_h002_both_schemes() {
     for (scheme, f, tol) in [
         (FluidScheme::Explicit, 0.0, L2_TOL),
         (FluidScheme::Implicit, IMPLICIT_DT_FACTOR, L2_TOL),
-        (FluidScheme::Implicit, STIFF_DT_FACTOR, 0.02),
+        (FluidScheme::Implicit, STIFF_DT_FACTOR, 0.04),
     ] {
         let samples = run(
             &m,

@@ -308,7 +308,8 @@ fn serve_refuses_bad_requests_and_keeps_serving() {
     assert!(s.refused(Message::command("set")).contains("before `init`"));
     let e = s.refused(init(&model, &path).with("n_edges", 3u64));
     assert!(
-        e.contains("52 edges") && e.contains("n_edges = Some(3)"),
+        e.contains(&format!("{} edges", model.network.n_edges()))
+            && e.contains("n_edges = Some(3)"),
         "{e}"
     );
     assert!(s
@@ -318,14 +319,15 @@ fn serve_refuses_bad_requests_and_keeps_serving() {
         .refused(init(&model, &path).with(ex::PROTOCOL, 2u64))
         .contains("version"));
     s.call(init(&model, &path));
-    let e = s.refused(Message::command("set").with_array(ex::APERTURE_START, vec![0.0; 52]));
+    let ne = model.network.n_edges();
+    let e = s.refused(Message::command("set").with_array(ex::APERTURE_START, vec![0.0; ne]));
     assert!(e.contains("`aperture_end` is missing"), "{e}");
     let e = s.refused(
         Message::command("set")
-            .with_array(ex::APERTURE_START, vec![0.0; 52])
-            .with_array(ex::APERTURE_END, vec![0.0; 52])
-            .with_array(ex::EDGE_LENGTH, vec![0.02; 52])
-            .with_array(ex::BROKEN, vec![0.5; 52]),
+            .with_array(ex::APERTURE_START, vec![0.0; ne])
+            .with_array(ex::APERTURE_END, vec![0.0; ne])
+            .with_array(ex::EDGE_LENGTH, vec![0.02; ne])
+            .with_array(ex::BROKEN, vec![0.5; ne]),
     );
     assert!(e.contains("broken[0] = 0.5"), "{e}");
     let e = s.refused(
