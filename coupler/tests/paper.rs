@@ -82,14 +82,16 @@ fn a_fracture_cutting_to_a_free_edge_is_traced_to_it() {
     assert!(f(&start["step"]) >= 1.0 && f(&start["time"]) > 0.0);
 }
 
-/// Validation 2 on a mesh twice as coarse (0.75 → 1.5 mm at the fractures, 2.15 → 4 mm away).
+/// Validation 2 on a coarser mesh (0.75 → 1 mm at the fractures, 1.9 → 4 mm away). With the
+/// mesher's spacing rule, 1.5 mm at the fractures turns model I's paths 11–19° off the preset
+/// direction (the path follows mesh edges; 1 mm gives 4.5°).
 fn validation2(model: u32) -> Value {
     run(
         &format!("validation2-{model}"),
         &format!("scenes/validation2_model{model}.toml"),
         &[
-            ("size = 0.00215", "size = 0.004"),
-            ("size_near = 0.00075", "size_near = 0.0015"),
+            ("size = 0.0019", "size = 0.004"),
+            ("size_near = 0.00075", "size_near = 0.001"),
         ],
     )
 }
