@@ -162,3 +162,45 @@ fn validation2_model1_follows_the_preset_direction_and_cuts_the_sample_and_model
     assert!(time(&two, "propagation_start") > time(&one, "propagation_start"));
     assert!(time(&two, "cut") > time(&one, "cut"));
 }
+
+/// How far a tip's path end moved away from x = 0 (the middle of the well, between the two
+/// fractures of §6.1), m: positive = away from the other fracture.
+fn outward(tip: &Value) -> f64 {
+    let x0 = f(&tip["tip"][0]);
+    let end = tip["points"].as_array().unwrap().last().unwrap();
+    x0.signum() * (f(&end[0]) - x0)
+}
+
+#[test]
+fn one_well_fractures_grow_away_from_each_other() {
+    // §6.1 isotropic on a mesh of 0.5 m at the fractures (0.15 m in the shipped scene) and 0.6 m
+    // in the zone, to half the shipped end time: all four tips have grown (≈ 1.7 m) and
+    // turned away from the other fracture. At this size the first joints each path takes
+    // decide most of its direction (the anisotropic scene gives the same paths here), so the
+    // anisotropic comparison is left to the finer runs of docs/paper-cases.md.
+    let s = run(
+        "one-well",
+        "scenes/simulfrac_one_well_iso.toml",
+        &[
+            ("size_near = 0.15", "size_near = 0.5"),
+            ("zone_size = 0.218", "zone_size = 0.6"),
+            ("end = 0.1\n", "end = 0.05\n"),
+        ],
+    );
+    let t = tips(&s);
+    assert_eq!(t.len(), 4, "two tips per preset fracture");
+    for tip in t {
+        assert!(
+            f(&tip["length"]) > 1.0,
+            "tip {} grew {} m",
+            tip["tip"],
+            tip["length"]
+        );
+        let away = outward(tip);
+        assert!(
+            away > 0.1,
+            "tip {}: moved {away} m away from the other fracture",
+            tip["tip"]
+        );
+    }
+}
