@@ -23,6 +23,11 @@ pub fn cases() -> Vec<Case> {
             about: "kgd_toughness: the lumped uniform-pressure fluid FMU against the network flow model (injection pressure, wetted length, inlet aperture over time)",
             run: lumped_vs_network,
         },
+        Case {
+            name: crate::curve::CASE,
+            about: "speed versus error of the coupling on a KGD scene and the §6.1 scene: every scheme (Gauss–Seidel, Jacobi, implicit with each acceleration) and sync window against the k = 1 Gauss–Seidel reference [--scene S] [--steps N] [--windows K,…]",
+            run: crate::curve::run_case,
+        },
     ]
 }
 

@@ -22,7 +22,20 @@ pub struct CaseArgs {
     /// against wall time) for the cases run.
     #[arg(long)]
     pub report: Option<PathBuf>,
+    /// `fdem bench coupling-curve`: this scene instead of the case's two (KGD, §6.1).
+    #[arg(long, value_name = "SCENE")]
+    pub scene: Option<PathBuf>,
+    /// `fdem bench coupling-curve`: the k = 1 reference's length in solid steps (the other
+    /// runs go to its simulated time).
+    #[arg(long, value_name = "N")]
+    pub steps: Option<u64>,
+    /// `fdem bench coupling-curve`: the sync windows to sweep (comma-separated solid steps).
+    #[arg(long, value_name = "K,K,…", value_delimiter = ',')]
+    pub windows: Option<Vec<u64>>,
 }
+
+/// The cases that take `--scene`, `--steps` and `--windows`.
+const SCENE_CASES: [&str; 1] = [crate::curve::CASE];
 
 fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<()> {
     let text = serde_json::to_string_pretty(value).map_err(|e| Error::Other(e.to_string()))?;
@@ -198,10 +211,24 @@ pub fn run_cases(
             })
             .collect::<Result<_>>()?
     };
+    let takes_scene = args.scene.is_some() || args.steps.is_some() || args.windows.is_some();
+    if let Some(c) = selected
+        .iter()
+        .find(|c| takes_scene && !SCENE_CASES.contains(&c.name))
+    {
+        return Err(Error::Other(format!(
+            "--scene, --steps and --windows are options of {} only, not of '{}'",
+            SCENE_CASES.join(", "),
+            c.name
+        )));
+    }
     let opts = CaseOptions {
         scenes_dir: args.scenes.clone(),
         out_dir: args.out.clone(),
         threads: args.threads,
+        scene: args.scene.clone(),
+        steps: args.steps,
+        windows: args.windows.clone(),
     };
     create_dir(&opts.out_dir)?;
     let mut reports: Vec<Report> = vec![];

@@ -6,6 +6,7 @@ pub mod bench;
 pub mod cases;
 pub mod checkpoint;
 pub mod cli;
+pub mod curve;
 pub mod external;
 pub mod fmu;
 pub mod inprocess;

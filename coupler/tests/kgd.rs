@@ -14,6 +14,9 @@ fn opts() -> CaseOptions {
         scenes_dir: root.join("scenes"),
         out_dir: std::env::temp_dir(),
         threads: 1,
+        scene: None,
+        steps: None,
+        windows: None,
     }
 }
 

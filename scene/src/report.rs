@@ -110,6 +110,11 @@ pub struct CaseOptions {
     pub out_dir: std::path::PathBuf,
     /// Thread count for parallel solvers (0 = rayon's default).
     pub threads: usize,
+    /// What the cases that take them use (`fdem bench coupling-curve`): one scene instead of
+    /// the case's own, the run length in solid steps, the sync windows to sweep.
+    pub scene: Option<std::path::PathBuf>,
+    pub steps: Option<u64>,
+    pub windows: Option<Vec<u64>>,
 }
 
 /// A runnable verification or benchmark case of `fdem verify` / `fdem bench`.

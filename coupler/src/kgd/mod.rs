@@ -197,6 +197,13 @@ pub const ZONE_HALF_WIDTH: f64 = 0.35;
 /// The model of `regime`'s scene with element size `h` along the fracture.
 pub fn model(scenes_dir: &Path, regime: Regime, h: f64) -> Result<Model> {
     let mut loaded = fdem_scene::load(scenes_dir.join(regime.scene()))?;
+    set_size(&mut loaded, h);
+    Model::build(loaded)
+}
+
+/// The mesh overrides of element size `h` along the fracture (see the module documentation)
+/// applied to a loaded KGD scene.
+pub fn set_size(loaded: &mut fdem_scene::LoadedScene, h: f64) {
     let s = &mut loaded.scene;
     s.mesh.size_near = h;
     if let Some(j) = s.joints.as_mut() {
@@ -210,7 +217,6 @@ pub fn model(scenes_dir: &Path, regime: Regime, h: f64) -> Result<Model> {
             *z = vec![[x0, -y], [x1, -y], [x1, y], [x0, y]];
         }
     }
-    Model::build(loaded)
 }
 
 /// What one run measured at one comparison time.

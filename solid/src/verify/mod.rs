@@ -114,6 +114,9 @@ pub fn test_options(threads: usize) -> CaseOptions {
         scenes_dir: root.join("scenes"),
         out_dir: std::env::temp_dir().join("fdem-solid-tests"),
         threads,
+        scene: None,
+        steps: None,
+        windows: None,
     }
 }
 
