@@ -942,19 +942,19 @@ fn plot(c: &Curve) -> Plot {
             let pts = c
                 .rows
                 .iter()
-                .filter(|m| m.o.variant == v && m.finished())
-                .map(|m| (m.o.wall_s, m.error))
+                .filter(|m| m.o.variant == v && m.finished() && m.error > 0.0)
+                .map(|m| (m.o.wall_s, 100.0 * m.error))
                 .collect();
             Series::new(v.name(), pts, Style::LinePoints, i)
         })
         .collect();
     Plot {
         title: format!(
-            "{}: coupling error vs wall time (points: k = 1, 2, 5, …)",
+            "{}: coupling error vs wall time (points: k = 1, 2, 5, …; finished runs)",
             c.name
         ),
-        x_label: "coupling loop wall time, s".into(),
-        y_label: format!("max relative error of {} vs k = 1", c.quantities.join(", ")),
+        x_label: "coupling loop wall time, s (reference k = 1: error 0, not drawn)".into(),
+        y_label: "history error vs k = 1, % (max over quantities)".into(),
         log_x: true,
         log_y: true,
         series,
