@@ -275,15 +275,24 @@ impl SolidSolver {
     /// the broken set only grows from one iteration to the next and the window's fixed point
     /// is not cut by a joint that breaks under one pressure guess and not under the next. A
     /// joint kept this way is broken from the window start in the re-run (at most the window's
-    /// k steps earlier than it broke).
+    /// k steps earlier than it broke). With `[joints] flow = "softening"` the same holds for
+    /// the joints open to flow: one that passed its peak now (and was not past it at `s`)
+    /// keeps its damage, so the set the fluid flows through only grows too (without it a
+    /// joint that softens under a high guess and not under the next one made the KGD scene's
+    /// implicit windows cycle, docs/coupling.md).
     pub fn restore_keeping_breaks(&mut self, s: &Snapshot) {
-        let now: Vec<(usize, [f64; 3])> = (0..self.joints.broken.len())
-            .filter(|&k| self.joints.broken[k] && !s.broken[k])
-            .map(|k| (k, self.joints.damage[k]))
+        let law = &self.joint_law;
+        let now: Vec<(usize, bool, [f64; 3])> = (0..self.joints.broken.len())
+            .filter(|&k| {
+                let (b, d) = (self.joints.broken[k], &self.joints.damage[k]);
+                (b && !s.broken[k])
+                    || (law.open_to_flow(b, d) && !law.open_to_flow(s.broken[k], &s.damage[k]))
+            })
+            .map(|k| (k, self.joints.broken[k], self.joints.damage[k]))
             .collect();
         self.restore(s);
-        for (k, d) in now {
-            self.joints.broken[k] = true;
+        for (k, broken, d) in now {
+            self.joints.broken[k] |= broken;
             self.joints.damage[k] = d;
         }
     }

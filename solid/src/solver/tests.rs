@@ -215,3 +215,47 @@ init = "relax"
         ); // 0 at the tips (one node)
     }
 }
+
+/// With `[joints] flow = "softening"`, a re-run of an implicit window keeps open to flow every
+/// joint that is open now (softening past its peak or broken), as it keeps the broken ones: the
+/// set the fluid flows through only grows from one iteration to the next.
+#[test]
+fn a_re_run_keeps_the_joints_that_opened_to_flow_by_softening() {
+    let model = crate::bench::jointed_square((4.0f64 / 2000.0).sqrt()).unwrap();
+    let mut s = SolidSolver::new(&model).unwrap();
+    s.joint_law.flow_softening = true;
+    let start = s.snapshot();
+    let v: Vec<[f64; 2]> = s
+        .reference_positions()
+        .iter()
+        .map(|&[x, y]| [5.0 * (17.0 * y).sin(), 5.0 * (13.0 * x).cos()])
+        .collect();
+    s.set_velocities(&v).unwrap();
+    let open = |s: &SolidSolver| -> Vec<bool> {
+        (0..s.joints.broken.len())
+            .map(|k| {
+                s.joint_law
+                    .open_to_flow(s.joints.broken[k], &s.joints.damage[k])
+            })
+            .collect()
+    };
+    let softening = |s: &SolidSolver| {
+        open(s)
+            .iter()
+            .zip(&s.joints.broken)
+            .filter(|(o, b)| **o && !**b)
+            .count()
+    };
+    let mut steps = 0;
+    while softening(&s) == 0 && steps < 2000 {
+        s.advance(10).unwrap();
+        steps += 10;
+    }
+    let now = open(&s);
+    let n_soft = softening(&s);
+    assert!(n_soft > 0, "no joint softened in {steps} steps");
+    s.restore_keeping_breaks(&start);
+    assert_eq!(open(&s), now, "{n_soft} softening joints");
+    s.restore(&start);
+    assert!(open(&s).iter().filter(|&&o| o).count() < now.iter().filter(|&&o| o).count());
+}
