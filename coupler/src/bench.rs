@@ -25,7 +25,7 @@ pub fn cases() -> Vec<Case> {
         },
         Case {
             name: crate::curve::CASE,
-            about: "speed versus error of the coupling on a KGD scene and the §6.1 scene: every scheme (Gauss–Seidel, Jacobi, implicit with each acceleration) and sync window against the k = 1 Gauss–Seidel reference [--scene S] [--steps N] [--windows K,…]",
+            about: "speed versus error of the coupling on a KGD scene and the §6.1 scene: every scheme (Gauss–Seidel, Jacobi, implicit with each acceleration) and sync window against the k = 1 Gauss–Seidel reference [--scene S] [--steps N] [--windows K,…] [--schemes S,…]",
             run: crate::curve::run_case,
         },
     ]

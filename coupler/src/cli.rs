@@ -32,9 +32,13 @@ pub struct CaseArgs {
     /// `fdem bench coupling-curve`: the sync windows to sweep (comma-separated solid steps).
     #[arg(long, value_name = "K,K,…", value_delimiter = ',')]
     pub windows: Option<Vec<u64>>,
+    /// `fdem bench coupling-curve`: the schemes to sweep (comma-separated: gauss-seidel, jacobi,
+    /// implicit+constant, implicit+aitken, implicit+iqn-ils; default all).
+    #[arg(long, value_name = "S,S,…", value_delimiter = ',')]
+    pub schemes: Option<Vec<String>>,
 }
 
-/// The cases that take `--scene`, `--steps` and `--windows`.
+/// The cases that take `--scene`, `--steps`, `--windows` and `--schemes`.
 const SCENE_CASES: [&str; 1] = [crate::curve::CASE];
 
 fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<()> {
@@ -211,13 +215,16 @@ pub fn run_cases(
             })
             .collect::<Result<_>>()?
     };
-    let takes_scene = args.scene.is_some() || args.steps.is_some() || args.windows.is_some();
+    let takes_scene = args.scene.is_some()
+        || args.steps.is_some()
+        || args.windows.is_some()
+        || args.schemes.is_some();
     if let Some(c) = selected
         .iter()
         .find(|c| takes_scene && !SCENE_CASES.contains(&c.name))
     {
         return Err(Error::Other(format!(
-            "--scene, --steps and --windows are options of {} only, not of '{}'",
+            "--scene, --steps, --windows and --schemes are options of {} only, not of '{}'",
             SCENE_CASES.join(", "),
             c.name
         )));
@@ -229,6 +236,7 @@ pub fn run_cases(
         scene: args.scene.clone(),
         steps: args.steps,
         windows: args.windows.clone(),
+        schemes: args.schemes.clone(),
     };
     create_dir(&opts.out_dir)?;
     let mut reports: Vec<Report> = vec![];

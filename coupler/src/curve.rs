@@ -31,8 +31,8 @@
 //! [`STABLE_ERROR`].
 //!
 //! A scene with wells whose network starts dry is started saturated
-//! (`fluid.initial_saturation = 1`): on the §6.1 scene filling the 0.1 m² well at
-//! Q = 0.106 m²/s takes ≈ 1 s, 10⁵–10⁶ solid steps in which the pressure stays 0 and the
+//! (`fluid.initial_saturation = 1`): on the §6.1 scene filling the 0.01 m² well at
+//! Q = 0.53 m²/s takes 0.019 s, ≈ 7 600 solid steps in which the pressure stays 0 and the
 //! coupling has nothing to do; saturated, the pressure builds from the first step.
 //!
 //! Writes `coupling_curve_<scene>.png` (error against wall time, log–log, one line per
@@ -56,7 +56,7 @@ pub const CASE: &str = "coupling-curve";
 /// steps (`--steps` overrides them).
 pub const SCENES: [(&str, u64); 2] = [
     ("kgd_toughness.toml", 12_000),
-    ("simulfrac_one_well_iso.toml", 3_000),
+    ("simulfrac_one_well_iso.toml", 600),
 ];
 
 /// The reference's length for a scene given with `--scene` that is not one of [`SCENES`].
@@ -447,7 +447,13 @@ impl Curve {
     }
 }
 
-fn sweep(setup: &Setup, steps: u64, windows: &[u64], threads: usize) -> Result<Curve> {
+fn sweep(
+    setup: &Setup,
+    steps: u64,
+    windows: &[u64],
+    variants: &[Variant],
+    threads: usize,
+) -> Result<Curve> {
     eprintln!(
         "  {}: reference gauss-seidel k = 1, {steps} steps",
         setup.name
@@ -472,7 +478,7 @@ fn sweep(setup: &Setup, steps: u64, windows: &[u64], threads: usize) -> Result<C
     ks.dedup();
     let mut rows = vec![];
     let mut summaries = vec![];
-    for v in Variant::ALL {
+    for &v in variants {
         let mut ended = format!(
             "every window of the sweep ran (up to k = {})",
             ks[ks.len() - 1]
@@ -575,6 +581,24 @@ pub fn run_case(opts: &CaseOptions) -> Result<Report> {
             .collect(),
     };
     let windows = opts.windows.clone().unwrap_or_else(|| WINDOWS.to_vec());
+    let variants: Vec<Variant> = match &opts.schemes {
+        None => Variant::ALL.to_vec(),
+        Some(names) => names
+            .iter()
+            .map(|n| {
+                Variant::ALL
+                    .into_iter()
+                    .find(|v| v.name() == n.trim())
+                    .ok_or_else(|| {
+                        let known: Vec<&str> = Variant::ALL.iter().map(|v| v.name()).collect();
+                        Error::Other(format!(
+                            "--schemes: unknown scheme '{n}'; known: {}",
+                            known.join(", ")
+                        ))
+                    })
+            })
+            .collect::<Result<_>>()?,
+    };
     if windows.contains(&0) {
         return Err(Error::Other(
             "--windows: a sync window is at least 1 solid step".into(),
@@ -590,12 +614,14 @@ pub fn run_case(opts: &CaseOptions) -> Result<Report> {
             return Err(Error::Other("--steps must be at least 1".into()));
         }
         let setup = setup(&path)?;
-        let curve = sweep(&setup, steps, &windows, opts.threads)?;
+        let curve = sweep(&setup, steps, &windows, &variants, opts.threads)?;
         let gs1 = curve
             .rows
             .iter()
             .find(|m| m.o.variant == Variant::GaussSeidel && m.o.k == 1);
-        deterministic &= gs1.is_some_and(|m| m.error == 0.0);
+        if variants.contains(&Variant::GaussSeidel) {
+            deterministic &= gs1.is_some_and(|m| m.error == 0.0);
+        }
         rows.extend(report_rows(&curve, steps, opts.threads));
         notes.extend(curve_notes(&curve, steps));
         let base = opts.out_dir.join(format!("coupling_curve_{}", curve.name));
@@ -874,6 +900,11 @@ fn markdown(c: &Curve, steps: u64) -> String {
     s
 }
 
+/// A scheme's colour in the plots (the same whichever schemes were swept).
+fn colour(v: Variant) -> usize {
+    Variant::ALL.iter().position(|&x| x == v).unwrap_or(0)
+}
+
 /// At most this many points of a history are drawn.
 const HISTORY_POINTS: usize = 1500;
 
@@ -895,7 +926,8 @@ fn history_plot(c: &Curve, q: usize) -> Plot {
         Style::Line,
         7,
     )];
-    for (i, sm) in c.summaries.iter().enumerate() {
+    for sm in &c.summaries {
+        let i = colour(sm.variant);
         let mine: Vec<&Measured> = c
             .rows
             .iter()
@@ -935,10 +967,12 @@ fn history_plot(c: &Curve, q: usize) -> Plot {
 }
 
 fn plot(c: &Curve) -> Plot {
-    let series = Variant::ALL
+    let series = c
+        .summaries
         .iter()
-        .enumerate()
-        .map(|(i, &v)| {
+        .map(|sm| {
+            let v = sm.variant;
+            let i = colour(v);
             let pts = c
                 .rows
                 .iter()

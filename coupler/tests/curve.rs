@@ -165,3 +165,38 @@ fn scene_options_belong_to_the_curve_only() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("coupling-curve"), "{err}");
 }
+
+#[test]
+fn schemes_option_sweeps_only_those() {
+    let dir = tmp("curve-schemes");
+    let path = root().join("scenes/coupled_small.toml");
+    let out = fdem(&[
+        "bench",
+        "coupling-curve",
+        "--scene",
+        path.to_str().unwrap(),
+        "--steps",
+        "100",
+        "--windows",
+        "1,5",
+        "--schemes",
+        "jacobi,implicit+iqn-ils",
+        "--out",
+        dir.to_str().unwrap(),
+        "--json",
+    ]);
+    let r = json(ok(&out));
+    let schemes: std::collections::BTreeSet<String> = r["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x["params"]["scheme"].as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(
+        schemes.into_iter().collect::<Vec<_>>(),
+        ["implicit+iqn-ils", "jacobi"]
+    );
+    let bad = fdem(&["bench", "coupling-curve", "--schemes", "explicit"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown scheme"));
+}

@@ -17,6 +17,7 @@ fn opts() -> CaseOptions {
         scene: None,
         steps: None,
         windows: None,
+        schemes: None,
     }
 }
 

@@ -115,6 +115,8 @@ pub struct CaseOptions {
     pub scene: Option<std::path::PathBuf>,
     pub steps: Option<u64>,
     pub windows: Option<Vec<u64>>,
+    /// The schemes to sweep (names of the case's own list).
+    pub schemes: Option<Vec<String>>,
 }
 
 /// A runnable verification or benchmark case of `fdem verify` / `fdem bench`.

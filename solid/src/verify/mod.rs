@@ -117,6 +117,7 @@ pub fn test_options(threads: usize) -> CaseOptions {
         scene: None,
         steps: None,
         windows: None,
+        schemes: None,
     }
 }
 
