@@ -10,6 +10,11 @@
 //!   are (nearly) linearly dependent are filtered out of the QR (|R_ii| < ε |R|), which keeps
 //!   the least-squares problem well conditioned when windows are reused.
 //!
+//! When an IQN-ILS residual grows from one iteration to the next, the secant model no longer
+//! describes H (a joint broke inside the window, or the reused columns belong to a network
+//! that has changed since): all columns are dropped and the iteration goes on from a
+//! relaxation step (a restart, counted in `resets`).
+//!
 //! Every proposal is bounded to 0 ≤ P ≤ 2 max H (gauge pressure of a fluid that cannot pull,
 //! and at most twice the largest pressure the fluid answered with in this window: a guess
 //! extrapolated far above every physical response over-opens and breaks the solid).
@@ -35,6 +40,9 @@ pub struct Accelerator {
     past: Vec<(Vec<Vec<f64>>, Vec<Vec<f64>>)>,
     /// Twice the largest pressure the fluid answered with in this window, Pa.
     cap: f64,
+    /// IQN-ILS restarts (columns dropped because the residual grew), over the whole run.
+    #[serde(default)]
+    pub resets: u64,
 }
 
 impl Accelerator {
@@ -50,7 +58,12 @@ impl Accelerator {
             w: vec![],
             past: vec![],
             cap: 0.0,
+            resets: 0,
         }
+    }
+
+    pub fn kind(&self) -> Acceleration {
+        self.kind
     }
 
     /// Starts a window (keeps IQN-ILS columns of the last one for reuse).
@@ -89,7 +102,19 @@ impl Accelerator {
                 relax(p, &r, self.omega)
             }
             Acceleration::IqnIls => {
-                if let (Some(r0), Some(h0)) = (&self.last_r, &self.last_h) {
+                if self
+                    .last_r
+                    .as_ref()
+                    .is_some_and(|r0| dot(&r, &r) > dot(r0, r0))
+                {
+                    // The residual grew: the secant model no longer describes H (a joint broke
+                    // in this window, or reused columns are stale). Drop every column and
+                    // start again from a relaxation step.
+                    self.v.clear();
+                    self.w.clear();
+                    self.past.clear();
+                    self.resets += 1;
+                } else if let (Some(r0), Some(h0)) = (&self.last_r, &self.last_h) {
                     self.v.push(r.iter().zip(r0).map(|(a, b)| a - b).collect());
                     self.w.push(h.iter().zip(h0).map(|(a, b)| a - b).collect());
                 }
@@ -265,6 +290,39 @@ mod tests {
         // IQN-ILS on a 3-dimensional linear map converges in at most n + 1 secant steps.
         assert!(counts[2] <= 5, "IQN-ILS took {} iterations", counts[2]);
         assert!(counts[2] < counts[0] && counts[1] < counts[0], "{counts:?}");
+    }
+
+    #[test]
+    fn iqn_ils_restarts_when_reused_columns_belong_to_another_map() {
+        // Window 1 converges on H₁(p) = 0.9 p + 1; window 2 iterates H₂(p) = −0.9 p + 10
+        // (a network that changed between the windows). The reused columns describe H₁, the
+        // first quasi-Newton step from them makes the residual grow, the columns are dropped,
+        // and the iteration still reaches H₂'s fixed point 10/1.9.
+        let h1 = |p: &[f64]| p.iter().map(|x| 0.9 * x + 1.0).collect::<Vec<_>>();
+        let h2 = |p: &[f64]| p.iter().map(|x| -0.9 * x + 10.0).collect::<Vec<_>>();
+        let mut acc = Accelerator::new(Acceleration::IqnIls, 0.5, 4);
+        let solve = |acc: &mut Accelerator, h: &dyn Fn(&[f64]) -> Vec<f64>, p0: f64| {
+            acc.start_window();
+            let mut p = vec![p0; 2];
+            for k in 0..100 {
+                let out = h(&p);
+                if residual(&p, &out) < 1e-12 {
+                    return (k, p);
+                }
+                p = acc.propose(&p, &out);
+            }
+            (100, p)
+        };
+        let (k1, p1) = solve(&mut acc, &h1, 0.0);
+        assert!(
+            k1 < 100 && (p1[0] - 10.0).abs() < 1e-9,
+            "window 1: {k1}, {p1:?}"
+        );
+        assert_eq!(acc.resets, 0);
+        let (k2, p2) = solve(&mut acc, &h2, p1[0]);
+        assert!(k2 < 100, "window 2 did not converge: {p2:?}");
+        assert!((p2[0] - 10.0 / 1.9).abs() < 1e-9, "{p2:?}");
+        assert!(acc.resets >= 1, "no restart");
     }
 
     #[test]

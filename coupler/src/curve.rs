@@ -701,6 +701,16 @@ fn stable_text(k: Option<u64>) -> String {
         .unwrap_or_else(|| "none".to_string())
 }
 
+/// The reference's end quantities, `name = value` with `digits` after the point (exponent form).
+fn reference_end(c: &Curve, digits: usize) -> String {
+    c.quantities
+        .iter()
+        .zip(c.reference.end(c.quantities.len()))
+        .map(|(q, v)| format!("{q} = {v:.digits$e}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 fn curve_notes(c: &Curve, steps: u64) -> Vec<String> {
     let mut n = c.setup_notes.clone();
     let r = &c.reference;
@@ -709,12 +719,7 @@ fn curve_notes(c: &Curve, steps: u64) -> Vec<String> {
         c.name,
         r.time,
         r.wall_s,
-        c.quantities
-            .iter()
-            .zip(r.end(c.quantities.len()))
-            .map(|(q, v)| format!("{q} = {v:.6e}"))
-            .collect::<Vec<_>>()
-            .join(", ")
+        reference_end(c, 6)
     ));
     for m in &c.rows {
         if let Some(why) = &m.o.stopped {
@@ -820,12 +825,7 @@ fn markdown(c: &Curve, steps: u64) -> String {
         c.name,
         r.time,
         r.wall_s,
-        c.quantities
-            .iter()
-            .zip(r.end(c.quantities.len()))
-            .map(|(q, v)| format!("{q} = {v:.4e}"))
-            .collect::<Vec<_>>()
-            .join(", ")
+        reference_end(c, 4)
     );
     let q = c.quantities;
     let _ = writeln!(

@@ -238,16 +238,24 @@ impl PathTracker {
         {
             self.report.propagation_start = Some(now);
         }
-        self.report.pieces = self.pieces(ex);
-        if self.report.cut.is_none()
-            && self
+        // Counting pieces is a union-find over every triangle pair: done only until the cut
+        // (and once more by `finish`), not at every change of a fragmenting zone.
+        if self.report.cut.is_none() {
+            self.report.pieces = self.pieces(ex);
+            if self
                 .report
                 .pieces
                 .get(1)
                 .is_some_and(|&f| f >= CUT_FRACTION)
-        {
-            self.report.cut = Some(now);
+            {
+                self.report.cut = Some(now);
+            }
         }
+    }
+
+    /// Counts the pieces at the end of a run (`update` stops counting once the sample is cut).
+    pub fn finish(&mut self, ex: &Exchange) {
+        self.report.pieces = self.pieces(ex);
     }
 
     /// The tracker's state for a restart file.

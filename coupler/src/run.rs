@@ -410,6 +410,7 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
         ));
     }
     bar.finish_and_clear();
+    paths.finish(&c.ex);
     if outputs.last().and_then(|o| o["window"].as_u64()) != Some(c.window) {
         outputs.push(write_output(&mut c, &paths, outputs.len())?);
     }

@@ -331,8 +331,14 @@ impl Coupler {
             p_in = imp.acc.propose(&p_in, &self.ex.pressure);
         }
         let imp = &self.implicit;
+        // Suggest the other acceleration: IQN-ILS where relaxation stalls, Aitken where the
+        // quasi-Newton model keeps breaking down.
+        let other = match imp.acc.kind() {
+            fdem_scene::scene::Acceleration::IqnIls => "aitken",
+            _ => "iqn-ils",
+        };
         Err(Error::Other(format!(
-            "window {} (t = {:.6e} … {:.6e} s): the implicit coupling did not converge in {} iterations (relative pressure residual {:.3e}, tolerance {:e}). Cure: a smaller coupling.sync_steps, more coupling.max_iterations, or coupling.acceleration = \"iqn-ils\"",
+            "window {} (t = {:.6e} … {:.6e} s): the implicit coupling did not converge in {} iterations (relative pressure residual {:.3e}, tolerance {:e}). Cure: a smaller coupling.sync_steps, more coupling.max_iterations, or coupling.acceleration = \"{other}\"",
             w.index,
             w.t0,
             w.t1,

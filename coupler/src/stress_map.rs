@@ -31,27 +31,35 @@ pub fn stress_png(
 ) -> Result<()> {
     let mesh = &model.mesh;
     let out = &model.scene.scene.output;
-    let tri = |i: usize| mesh.triangles[i].map(|v| mesh.points[v as usize]);
-    let principal: Vec<(f64, [f64; 2])> = stress.iter().map(|&s| most_compressive(s)).collect();
-    let cells: Vec<([[f64; 2]; 3], f64)> = (0..mesh.triangles.len().min(stress.len()))
-        .map(|i| (tri(i), principal[i].0))
+    let n = mesh.triangles.len().min(stress.len());
+    let corners: Vec<[[f64; 2]; 3]> = (0..n)
+        .map(|i| mesh.triangles[i].map(|v| mesh.points[v as usize]))
+        .collect();
+    let centroids: Vec<[f64; 2]> = corners
+        .iter()
+        .map(|p| {
+            [
+                (p[0][0] + p[1][0] + p[2][0]) / 3.0,
+                (p[0][1] + p[1][1] + p[2][1]) / 3.0,
+            ]
+        })
+        .collect();
+    let principal: Vec<(f64, [f64; 2])> =
+        stress[..n].iter().map(|&s| most_compressive(s)).collect();
+    let cells: Vec<([[f64; 2]; 3], f64)> = corners
+        .iter()
+        .zip(&principal)
+        .map(|(&c, &(s1, _))| (c, s1))
         .collect();
     let [[x0, y0], [x1, y1]] = out.view.unwrap_or_else(|| {
         let d = &model.scene.scene.domain;
         [d.origin, [d.origin[0] + d.width, d.origin[1] + d.height]]
     });
-    let centroid = |i: usize| {
-        let p = tri(i);
-        [
-            (p[0][0] + p[1][0] + p[2][0]) / 3.0,
-            (p[0][1] + p[1][1] + p[2][1]) / 3.0,
-        ]
-    };
     let in_view = |c: [f64; 2]| c[0] >= x0 && c[0] <= x1 && c[1] >= y0 && c[1] <= y1;
     // Colour range: the 1st–99th percentile in view, so the tip singularities do not wash the
     // map out.
-    let mut visible: Vec<f64> = (0..cells.len())
-        .filter(|&i| in_view(centroid(i)))
+    let mut visible: Vec<f64> = (0..n)
+        .filter(|&i| in_view(centroids[i]))
         .map(|i| cells[i].1)
         .filter(|v| v.is_finite())
         .collect();
@@ -72,8 +80,7 @@ pub fn stress_png(
     if out.stress_directions {
         let bin = (x1 - x0) / TICKS_ACROSS as f64;
         let mut taken = std::collections::BTreeSet::new();
-        for i in 0..cells.len() {
-            let c = centroid(i);
+        for (i, &c) in centroids.iter().enumerate() {
             if !in_view(c) {
                 continue;
             }

@@ -10,7 +10,7 @@
 
 mod common;
 
-use common::{fdem, root, tmp};
+use common::{edited_scene, fdem, root, summary, tmp};
 use fdem_coupler::log::{EventKind, LogReader};
 use std::path::{Path, PathBuf};
 
@@ -20,20 +20,15 @@ fn hard(name: &str) -> PathBuf {
 
 /// The scene with implicit coupling (Aitken, the default acceleration).
 fn implicit(scene: &Path, dir: &Path) -> PathBuf {
-    let text = std::fs::read_to_string(scene).unwrap();
-    let text = text.replacen(
-        "[coupling]\nscheme = \"gauss-seidel\"",
-        "[coupling]\nscheme = \"implicit\"",
-        1,
-    );
-    assert!(
-        text.contains("scheme = \"implicit\"\nsync_steps"),
-        "{}",
-        scene.display()
-    );
-    let s = dir.join("implicit.toml");
-    std::fs::write(&s, text).unwrap();
-    s
+    edited_scene(
+        scene,
+        dir,
+        "implicit.toml",
+        &[(
+            "[coupling]\nscheme = \"gauss-seidel\"\nsync_steps",
+            "[coupling]\nscheme = \"implicit\"\nsync_steps",
+        )],
+    )
 }
 
 /// What a run gave: `Some(injected volume)` when it finished, `None` when it stopped with a
@@ -62,9 +57,7 @@ fn run(scene: &Path, out: &Path, extra: &[&str]) -> Option<f64> {
                     }
                 }
             }
-            let s: serde_json::Value =
-                serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
-            s["injected_volume"].as_f64()
+            summary(out)["injected_volume"].as_f64()
         }
         Some(2) => {
             let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("error:")).collect();

@@ -4,20 +4,13 @@
 //! measurement itself is checked on a fracture that cuts to a free edge.
 
 mod common;
-use common::{fdem, ok, root, tmp};
+use common::{edited_scene, fdem, ok, root, summary, tmp};
 use serde_json::Value;
-use std::path::{Path, PathBuf};
 
 /// Runs `scene` (a shipped scene with text replacements applied) and returns summary.json.
 fn run(name: &str, scene: &str, replace: &[(&str, &str)]) -> Value {
     let dir = tmp(&format!("paper-{name}"));
-    let mut text = std::fs::read_to_string(root().join(scene)).unwrap();
-    for (from, to) in replace {
-        assert!(text.contains(from), "{scene}: no `{from}` to replace");
-        text = text.replacen(from, to, 1);
-    }
-    let s: PathBuf = dir.join(format!("{name}.toml"));
-    std::fs::write(&s, text).unwrap();
+    let s = edited_scene(&root().join(scene), &dir, &format!("{name}.toml"), replace);
     let out = dir.join("out");
     ok(&fdem(&[
         "run",
@@ -27,10 +20,6 @@ fn run(name: &str, scene: &str, replace: &[(&str, &str)]) -> Value {
         "--quiet",
     ]));
     summary(&out)
-}
-
-fn summary(out: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
 }
 
 fn tips(s: &Value) -> &Vec<Value> {

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{fdem, implicit_scene, json, ok, root, scene, tmp, FDEM};
+use common::{fdem, implicit_scene, json, ok, root, scene, summary, tmp, FDEM};
 use std::path::Path;
 use std::process::Command;
 
@@ -44,10 +44,7 @@ fn coupled_run_is_deterministic_across_runs_and_threads() {
     );
     assert!(la == lb, "two identical runs wrote different logs");
     assert!(la == lc, "1 and 2 threads wrote different logs");
-    let sum = |d: &Path| -> serde_json::Value {
-        serde_json::from_slice(&std::fs::read(d.join("summary.json")).unwrap()).unwrap()
-    };
-    let (sa, sc) = (sum(&a), sum(&c));
+    let (sa, sc) = (summary(&a), summary(&c));
     for key in [
         "steps",
         "time",
@@ -296,8 +293,7 @@ fn implicit_coupling_converges_with_every_acceleration_to_the_same_answer() {
             "--quiet",
             "--no-timing",
         ]));
-        let summary: serde_json::Value =
-            serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+        let summary = summary(&out);
         let per_window = summary["iterations_per_window"].as_f64().unwrap();
         let windows = fdem_coupler::log::LogReader::open(&out.join("coupling.mcap"))
             .unwrap()

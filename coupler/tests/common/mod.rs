@@ -1,4 +1,5 @@
-//! Helpers of the tests that run the `fdem` executable (`run.rs`, `checkpoint.rs`).
+//! Helpers of the tests that run the `fdem` executable (`run.rs`, `checkpoint.rs`, `hard.rs`,
+//! `paper.rs`, …).
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
@@ -34,6 +35,29 @@ pub fn ok(out: &Output) -> &Output {
         String::from_utf8_lossy(&out.stdout)
     );
     out
+}
+
+/// `out/summary.json` of a finished run.
+pub fn summary(out: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap()
+}
+
+/// Writes `dir/name` with the text of `scene` after each `(from, to)` replacement (first
+/// occurrence; a `from` the scene lacks fails the test, so an edited scene cannot drift away
+/// from the test unnoticed).
+pub fn edited_scene(scene: &Path, dir: &Path, name: &str, replace: &[(&str, &str)]) -> PathBuf {
+    let mut text = std::fs::read_to_string(scene).unwrap();
+    for (from, to) in replace {
+        assert!(
+            text.contains(from),
+            "{}: no `{from}` to replace",
+            scene.display()
+        );
+        text = text.replacen(from, to, 1);
+    }
+    let s = dir.join(name);
+    std::fs::write(&s, text).unwrap();
+    s
 }
 
 pub fn json(out: &Output) -> serde_json::Value {
