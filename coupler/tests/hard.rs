@@ -115,21 +115,24 @@ fn close_reopen() {
     case("close_reopen", Some(0.01));
 }
 
-/// Accuracy of implicit coupling is not reached yet on these (docs/coupling.md): only the
-/// no-garbage rule is held. slivers, well_step and long_window were within 1 % on the mesh
-/// before the mesher's spacing rule; on the current mesh (twice the stable step, a different
-/// fracture path) they are 4–17 % off at k = 5 and not monotone in k: an open item of the
-/// implicit coupling, not of these scenes.
+/// With element viscosity (docs/coupling.md, "Hard cases") the k = 1 references of slivers and
+/// well_step repeat within 0.6 % when the step changes by 10 %, and implicit coupling at the
+/// scene's window (k = 5) lands within 1 % of them.
 #[test]
-fn stiff_fluid_and_boundary_never_give_garbage() {
-    case("stiff_fluid", None);
-    case("to_boundary", None);
+fn slivers_and_well_step_implicit_within_one_percent() {
+    case("slivers", Some(0.01));
+    case("well_step", Some(0.01));
 }
 
+/// Implicit accuracy is not held on these (only the no-garbage rule): stiff_fluid's implicit
+/// run stops (not converged: the fluid answers a guess with no pressure at all), to_boundary's
+/// reference itself moves 2.2 % with a 10 % change of the step, and long_window at k = 5 is
+/// 2.9 % off (explicit 2.0 %): the window's own time error, which implicit iteration does not
+/// remove (docs/coupling.md).
 #[test]
-fn slivers_well_step_and_long_window_never_give_garbage() {
-    case("slivers", None);
-    case("well_step", None);
+fn stiff_fluid_boundary_and_long_window_never_give_garbage() {
+    case("stiff_fluid", None);
+    case("to_boundary", None);
     case("long_window", None);
 }
 
