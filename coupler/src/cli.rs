@@ -152,6 +152,46 @@ pub fn network(scene: &Path, out: &Path) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// `fdem paths`: the tip paths of finished runs side by side — a table on stdout (length, end
+/// and largest deviation, chord angle, start of growth per tip) and, with `out`, one PNG.
+pub fn paths(dirs: &[std::path::PathBuf], out: Option<&Path>) -> Result<ExitCode> {
+    let mut runs = vec![];
+    for d in dirs {
+        let name = d
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| d.display().to_string());
+        runs.push((name, crate::paths::read_report(d)?));
+    }
+    println!("| run | fracture | tip | length, m | end deviation, m | largest deviation, m | chord angle | growth starts |");
+    println!("|---|---|---|---|---|---|---|---|");
+    for (name, r) in &runs {
+        for t in &r.tips {
+            println!(
+                "| {name} | {} | ({:.3}, {:.3}) | {:.3} | {:+.3} | {:+.3} | {:+.1}° | {} |",
+                t.fracture,
+                t.tip[0],
+                t.tip[1],
+                t.length,
+                t.end_deviation,
+                t.max_deviation,
+                t.chord_angle_deg,
+                t.start
+                    .map(|e| format!("step {}, t = {:.4e} s", e.step, e.time))
+                    .unwrap_or_else(|| "–".into())
+            );
+        }
+    }
+    if let Some(png) = out {
+        if let Some(dir) = png.parent().filter(|d| !d.as_os_str().is_empty()) {
+            create_dir(dir)?;
+        }
+        crate::paths::compare_png(&runs, png)?;
+        eprintln!("wrote {}", png.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 /// `fdem fmu`: solid.fmu, fluid.fmu and lumped.fmu with the scene in their resources. The FMU libraries
 /// (`libsolid.so`, `libfluid.so`) are looked up beside the fdem executable.
 pub fn fmu(scene: &Path, out: &Path) -> Result<ExitCode> {

@@ -38,6 +38,16 @@ enum Command {
     },
     /// Validate a scene and its mesh without running anything.
     Check { scene: PathBuf },
+    /// Compare the fracture paths of finished runs (their summary.json): a table, and a PNG of
+    /// deviation against arc length with --out.
+    Paths {
+        /// Output folders of `fdem run`.
+        #[arg(required = true)]
+        runs: Vec<PathBuf>,
+        /// PNG to write.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Build solid.fmu, fluid.fmu and lumped.fmu (FMI 3.0 co-simulation) with the scene embedded.
     Fmu {
         scene: PathBuf,
@@ -182,6 +192,7 @@ fn main() -> ExitCode {
         Command::Mesh { scene, out } => cli::mesh(&scene, &out),
         Command::Network { scene, out } => cli::network(&scene, &out),
         Command::Check { scene } => cli::check(&scene),
+        Command::Paths { runs, out } => cli::paths(&runs, out.as_deref()),
         Command::Fmu { scene, out } => cli::fmu(&scene, &out),
         Command::Verify(c) => cli::run_cases(
             &fdem_coupler::cases::verify(),

@@ -354,6 +354,65 @@ pub fn deviation_png(
     fdem_plot::save_png(&plot, path, (900, 600)).map_err(fdem_scene::Error::Other)
 }
 
+/// The fracture report of a finished run: `dir/summary.json` → `fractures`.
+pub fn read_report(dir: &std::path::Path) -> fdem_scene::Result<FractureReport> {
+    let path = dir.join("summary.json");
+    let text = std::fs::read_to_string(&path).map_err(|source| fdem_scene::Error::Io {
+        path: path.clone(),
+        source,
+    })?;
+    let bad = |m: String| fdem_scene::Error::Other(format!("{}: {m}", path.display()));
+    let v: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| bad(format!("not JSON: {e}")))?;
+    let f = v
+        .get("fractures")
+        .filter(|f| !f.is_null())
+        .ok_or_else(|| bad("field `fractures`: missing (a run of this build writes it)".into()))?;
+    serde_json::from_value(f.clone()).map_err(|e| bad(format!("field `fractures`: {e}")))
+}
+
+/// One PNG comparing the tip paths of several runs (deviation against arc length): one colour
+/// per tip, one line style per run, so the same tip of two runs (the same scene with another
+/// stress, mesh or coupling) sits side by side.
+pub fn compare_png(
+    runs: &[(String, FractureReport)],
+    path: &std::path::Path,
+) -> fdem_scene::Result<()> {
+    let styles = [
+        fdem_plot::Style::Line,
+        fdem_plot::Style::LinePoints,
+        fdem_plot::Style::Points,
+    ];
+    let series = runs
+        .iter()
+        .enumerate()
+        .flat_map(|(r, (name, report))| {
+            report.tips.iter().enumerate().map(move |(k, t)| {
+                fdem_plot::Series::new(
+                    format!(
+                        "{name}: fracture {} tip ({:.2}, {:.2})",
+                        t.fracture, t.tip[0], t.tip[1]
+                    ),
+                    t.s.iter()
+                        .copied()
+                        .zip(t.deviation.iter().copied())
+                        .collect(),
+                    styles[r % styles.len()],
+                    k,
+                )
+            })
+        })
+        .collect();
+    let plot = fdem_plot::Plot {
+        title: "deviation of the grown paths".into(),
+        x_label: "arc length from the preset tip, m".into(),
+        y_label: "deviation (left of the growth direction +), m".into(),
+        series,
+        ..Default::default()
+    };
+    fdem_plot::save_png(&plot, path, (1000, 700)).map_err(fdem_scene::Error::Other)
+}
+
 /// The network node nearest to `p` and its distance, m.
 fn nearest_node(net: &fdem_scene::Network, p: [f64; 2]) -> Option<(usize, f64)> {
     net.node_xy

@@ -9,6 +9,11 @@ use serde_json::Value;
 
 /// Runs `scene` (a shipped scene with text replacements applied) and returns summary.json.
 fn run(name: &str, scene: &str, replace: &[(&str, &str)]) -> Value {
+    summary(&run_to(name, scene, replace))
+}
+
+/// As [`run`], returning the output folder.
+fn run_to(name: &str, scene: &str, replace: &[(&str, &str)]) -> std::path::PathBuf {
     let dir = tmp(&format!("paper-{name}"));
     let s = edited_scene(&root().join(scene), &dir, &format!("{name}.toml"), replace);
     let out = dir.join("out");
@@ -19,7 +24,7 @@ fn run(name: &str, scene: &str, replace: &[(&str, &str)]) -> Value {
         out.to_str().unwrap(),
         "--quiet",
     ]));
-    summary(&out)
+    out
 }
 
 fn tips(s: &Value) -> &Vec<Value> {
@@ -34,7 +39,8 @@ fn f(v: &Value) -> f64 {
 fn a_fracture_cutting_to_a_free_edge_is_traced_to_it() {
     // hard/to_boundary: preset crack x ∈ [−0.05, 0.05] on y = 0, joints in a strip running to
     // the free right edge only, so the crack reaches x = 0.5 without cutting the body in two.
-    let s = run("to-boundary", "scenes/hard/to_boundary.toml", &[]);
+    let out = run_to("to-boundary", "scenes/hard/to_boundary.toml", &[]);
+    let s = summary(&out);
     let t = tips(&s);
     assert_eq!(t.len(), 2, "two tips of one preset fracture");
     let right = t.iter().find(|t| f(&t["tip"][0]) > 0.0).unwrap();
@@ -51,8 +57,13 @@ fn a_fracture_cutting_to_a_free_edge_is_traced_to_it() {
         (f(&end[0]) - 0.5).abs() < 1e-9,
         "path ends on x = 0.5: {end}"
     );
-    // Straight growth along y = 0 (joints only within |y| ≤ 0.03 m).
-    assert!(f(&right["max_deviation"]).abs() <= 0.03 + 1e-9);
+    // Straight growth along y = 0: joints only in the triangles of the band |y| ≤ 0.03 m, whose
+    // edges reach up to one element (0.02 m) beyond it.
+    assert!(
+        f(&right["max_deviation"]).abs() <= 0.03 + 0.02,
+        "max deviation {}",
+        right["max_deviation"]
+    );
     assert!(
         f(&right["length"]) >= 0.45 - 0.02,
         "arc length {}",
@@ -69,6 +80,31 @@ fn a_fracture_cutting_to_a_free_edge_is_traced_to_it() {
     );
     let start = &s["fractures"]["propagation_start"];
     assert!(f(&start["step"]) >= 1.0 && f(&start["time"]) > 0.0);
+
+    // `fdem paths` tabulates the same tips and draws them; a folder without a run is refused
+    // by name.
+    let png = tmp("paper-paths").join("paths.png");
+    let table = ok(&fdem(&[
+        "paths",
+        out.to_str().unwrap(),
+        "--out",
+        png.to_str().unwrap(),
+    ]))
+    .stdout
+    .clone();
+    let table = String::from_utf8(table).unwrap();
+    assert_eq!(
+        table.lines().filter(|l| l.starts_with("| out |")).count(),
+        2
+    );
+    assert!(
+        table.contains(&format!("{:.3}", f(&right["length"]))),
+        "{table}"
+    );
+    assert!(std::fs::metadata(&png).unwrap().len() > 1000);
+    let missing = fdem(&["paths", png.parent().unwrap().to_str().unwrap()]);
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("summary.json"));
 }
 
 /// Validation 2 on a coarser mesh (0.75 → 1 mm at the fractures, 1.9 → 4 mm away). With the
