@@ -229,3 +229,65 @@ fn one_well_fractures_grow_away_from_each_other() {
         );
     }
 }
+
+/// §6.2 on a mesh of 0.2 m at the fractures (0.06 m in the shipped scene) and a 0.25 m zone, to
+/// the shipped end (0.03 s ≡ 0.15 s unscaled). Wells at y = −2 m (fractures at x = −2.75 and
+/// 1.25 m) and y = +2 m (x = −1.25 and 2.75 m): each fracture has a tip growing toward the
+/// other well (into the strip between the wells, where the fractures of the two wells overlap)
+/// and one growing away from it. The paper: the near fractures of different wells turn toward
+/// each other; fractures of the same well grow apart.
+#[test]
+fn two_wells_fractures_turn_toward_the_other_wells_and_away_from_their_own() {
+    let s = run(
+        "two-wells",
+        "scenes/simulfrac_two_wells.toml",
+        &[
+            ("size_near = 0.06", "size_near = 0.2"),
+            ("zone_size = 0.1\n", "zone_size = 0.25\n"),
+        ],
+    );
+    let t = tips(&s);
+    assert_eq!(t.len(), 8, "two tips per preset fracture");
+    let sibling = |x0: f64, well_y: f64| {
+        if well_y < 0.0 {
+            if x0 < 0.0 {
+                1.25
+            } else {
+                -2.75
+            }
+        } else if x0 < 0.0 {
+            2.75
+        } else {
+            -1.25
+        }
+    };
+    for tip in t {
+        let (x0, y0) = (f(&tip["tip"][0]), f(&tip["tip"][1]));
+        let grows_up = f(&tip["direction"][1]) > 0.0;
+        let well_y = if y0 < 0.0 { -2.0 } else { 2.0 };
+        let end = tip["points"].as_array().unwrap().last().unwrap();
+        let dx = f(&end[0]) - x0;
+        assert!(
+            f(&tip["length"]) > 1.0,
+            "tip ({x0}, {y0}) grew {} m",
+            tip["length"]
+        );
+        if grows_up == (well_y < 0.0) {
+            // Into the strip between the wells: toward the fractures of the other well, which
+            // lie toward the middle x = 0 of the pattern for the outer fractures (x = ±2.75:
+            // both of the other well's fractures are on that side) and are each other for the
+            // inner pair (x = ±1.25, 2.5 m apart).
+            assert!(
+                -x0.signum() * dx > 0.1,
+                "tip ({x0}, {y0}) between the wells moved {dx} m in x (toward x = 0 expected)"
+            );
+        } else {
+            // Away from the other well: away from the same well's other fracture (4 m apart).
+            let away = (x0 - sibling(x0, well_y)).signum() * dx;
+            assert!(
+                away > 0.05,
+                "tip ({x0}, {y0}) moved {away} m away from its well's other fracture"
+            );
+        }
+    }
+}
