@@ -13,7 +13,8 @@
 //! When an IQN-ILS residual grows from one iteration to the next, the secant model no longer
 //! describes H (a joint broke inside the window, or the reused columns belong to a network
 //! that has changed since): all columns are dropped and the iteration goes on from a
-//! relaxation step (a restart, counted in `resets`).
+//! relaxation step (a restart, counted in `resets`); after two restarts in one window Aitken
+//! relaxation finishes that window.
 //!
 //! Every proposal is bounded to 0 ≤ P ≤ 2 max H (gauge pressure of a fluid that cannot pull,
 //! and at most twice the largest pressure the fluid answered with in this window: a guess
@@ -43,6 +44,9 @@ pub struct Accelerator {
     /// IQN-ILS restarts (columns dropped because the residual grew), over the whole run.
     #[serde(default)]
     pub resets: u64,
+    /// Restarts in the current window.
+    #[serde(default)]
+    window_resets: u32,
 }
 
 impl Accelerator {
@@ -59,6 +63,7 @@ impl Accelerator {
             past: vec![],
             cap: 0.0,
             resets: 0,
+            window_resets: 0,
         }
     }
 
@@ -80,6 +85,23 @@ impl Accelerator {
         self.last_h = None;
         self.omega = self.omega0;
         self.cap = 0.0;
+        self.window_resets = 0;
+    }
+
+    /// Aitken's step: ω from the last two residuals, then relaxation.
+    fn aitken(&mut self, p: &[f64], r: &[f64]) -> Vec<f64> {
+        if let Some(r0) = &self.last_r {
+            let (mut num, mut den) = (0.0, 0.0);
+            for (a, b) in r.iter().zip(r0) {
+                let d = a - b;
+                num += b * d;
+                den += d * d;
+            }
+            if den > 0.0 {
+                self.omega = (-self.omega * num / den).clamp(-2.0, 2.0);
+            }
+        }
+        relax(p, r, self.omega)
     }
 
     /// The next input given the current input `p` and output `h` = H(p).
@@ -87,20 +109,10 @@ impl Accelerator {
         let r: Vec<f64> = h.iter().zip(p).map(|(a, b)| a - b).collect();
         let next = match self.kind {
             Acceleration::Constant => relax(p, &r, self.omega0),
-            Acceleration::Aitken => {
-                if let Some(r0) = &self.last_r {
-                    let (mut num, mut den) = (0.0, 0.0);
-                    for (a, b) in r.iter().zip(r0) {
-                        let d = a - b;
-                        num += b * d;
-                        den += d * d;
-                    }
-                    if den > 0.0 {
-                        self.omega = (-self.omega * num / den).clamp(-2.0, 2.0);
-                    }
-                }
-                relax(p, &r, self.omega)
-            }
+            Acceleration::Aitken => self.aitken(p, &r),
+            // After a second restart in one window the quasi-Newton model keeps failing here
+            // (a joint breaks at every other guess): Aitken finishes the window.
+            Acceleration::IqnIls if self.window_resets >= 2 => self.aitken(p, &r),
             Acceleration::IqnIls => {
                 if self
                     .last_r
@@ -114,6 +126,7 @@ impl Accelerator {
                     self.w.clear();
                     self.past.clear();
                     self.resets += 1;
+                    self.window_resets += 1;
                 } else if let (Some(r0), Some(h0)) = (&self.last_r, &self.last_h) {
                     self.v.push(r.iter().zip(r0).map(|(a, b)| a - b).collect());
                     self.w.push(h.iter().zip(h0).map(|(a, b)| a - b).collect());
@@ -323,6 +336,23 @@ mod tests {
         assert!(k2 < 100, "window 2 did not converge: {p2:?}");
         assert!((p2[0] - 10.0 / 1.9).abs() < 1e-9, "{p2:?}");
         assert!(acc.resets >= 1, "no restart");
+    }
+
+    #[test]
+    fn iqn_ils_hands_the_window_to_aitken_after_two_restarts() {
+        // Residuals 1, 2, 4 (two growths: two restarts), then 3: the next step is Aitken's,
+        // ω = −0.5 · 4 (3 − 4) / (3 − 4)² = 2 → 3 + 2 · 3 = 9 (the quasi-Newton step from the
+        // column (Δr, Δh) = (−1, 0) would give 6).
+        let mut acc = Accelerator::new(Acceleration::IqnIls, 0.5, 0);
+        acc.start_window();
+        for (p, h) in [(0.0, 1.0), (1.0, 3.0), (2.0, 6.0)] {
+            acc.propose(&[p], &[h]);
+        }
+        assert_eq!(acc.resets, 2);
+        assert_eq!(acc.propose(&[3.0], &[6.0]), vec![9.0]);
+        // A new window starts with the quasi-Newton model again.
+        acc.start_window();
+        assert_eq!(acc.window_resets, 0);
     }
 
     #[test]
