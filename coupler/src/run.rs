@@ -74,6 +74,10 @@ pub struct RunSummary {
     /// Implicit coupling: iterations over the run and per window (`None` for explicit schemes).
     pub coupling_iterations: Option<u64>,
     pub iterations_per_window: Option<f64>,
+    /// Largest median over 100 consecutive windows of the exchanged pressure's relative change
+    /// per window, |p_w − p_{w−1}|₂ / |p_w|₂ (the staggered step's interface residual; see
+    /// docs/coupling.md). `None` without a fluid.
+    pub exchange_change: Option<f64>,
     pub outputs: Vec<serde_json::Value>,
 }
 
@@ -463,6 +467,7 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
         fractures: paths.report,
         coupling_iterations: implicit.then_some(c.implicit.total),
         iterations_per_window: implicit.then(|| c.implicit.total as f64 / c.window.max(1) as f64),
+        exchange_change: c.fluid.is_some().then(|| c.exchange_change_max()),
         outputs,
     };
     let path = out.join("summary.json");

@@ -436,6 +436,12 @@ impl Coupler {
         Ok(())
     }
 
+    /// The largest median, over any 100 consecutive windows, of the exchange change
+    /// |p_w − p_{w−1}|₂ / |p_w|₂ (see `PressureMonitor`); 0 for runs shorter than that.
+    pub fn exchange_change_max(&self) -> f64 {
+        self.monitor.median_max
+    }
+
     /// Ends both participants.
     pub fn finish(&mut self) -> Result<()> {
         self.solid.finish()?;
@@ -467,29 +473,64 @@ fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
 /// Watches max |p_w − p_{w−1}|: growth by 2× in each of `WINDOWS` windows in a row while the
 /// change is above 10% of the pressure scale is a divergence (a physical transient does not
 /// double its increment for that long at that size).
+///
+/// It also keeps the **exchange change** of each window, |p_w − p_{w−1}|₂ / |p_w|₂: in an
+/// explicit scheme the solid ran the window with p_{w−1} while the fluid ended it at p_w, so
+/// this is the staggered step's interface residual. Its median over the last
+/// `CHANGE_WINDOWS` windows, and the largest such median of the run, say how far the exchange
+/// lags the physics (a run that rings between windows without diverging shows it).
 #[derive(Debug, Default, Clone, serde::Serialize, serde::Deserialize)]
 struct PressureMonitor {
     last: Vec<f64>,
     last_change: f64,
     growing: u32,
+    /// Exchange changes of the last `CHANGE_WINDOWS` windows (ring buffer).
+    #[serde(default)]
+    changes: Vec<f64>,
+    #[serde(default)]
+    next: usize,
+    /// Largest median of `changes` over the run.
+    #[serde(default)]
+    pub median_max: f64,
 }
 
 impl PressureMonitor {
     const WINDOWS: u32 = 8;
+    const CHANGE_WINDOWS: usize = 100;
 
     fn update(&mut self, p: &[f64], pmax: f64) -> bool {
         if self.last.len() != p.len() {
             self.last = p.to_vec();
             return false;
         }
-        let change = p
-            .iter()
-            .zip(&self.last)
-            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        let (mut change, mut d2, mut p2) = (0.0f64, 0.0, 0.0);
+        for (a, b) in p.iter().zip(&self.last) {
+            change = change.max((a - b).abs());
+            d2 += (a - b) * (a - b);
+            p2 += a * a;
+        }
+        if p2 > 0.0 {
+            self.record_change((d2 / p2).sqrt());
+        }
         self.last.copy_from_slice(p);
         let grows = change > 2.0 * self.last_change && change > 0.1 * pmax;
         self.growing = if grows { self.growing + 1 } else { 0 };
         self.last_change = change;
         self.growing >= Self::WINDOWS
+    }
+
+    fn record_change(&mut self, a: f64) {
+        if self.changes.len() < Self::CHANGE_WINDOWS {
+            self.changes.push(a);
+        } else {
+            self.changes[self.next] = a;
+        }
+        self.next = (self.next + 1) % Self::CHANGE_WINDOWS;
+        if self.changes.len() == Self::CHANGE_WINDOWS {
+            let mut sorted = self.changes.clone();
+            sorted.sort_by(f64::total_cmp);
+            let median = 0.5 * (sorted[49] + sorted[50]);
+            self.median_max = self.median_max.max(median);
+        }
     }
 }

@@ -146,3 +146,20 @@ fn long_windows_of_10_100_1000_steps_never_give_garbage() {
         run(&imp, &dir.join(format!("imp{k}")), &["--sync-steps", k]);
     }
 }
+
+/// summary.json's `exchange_change` (the staggered step's interface residual, median over 100
+/// windows, its largest value in the run) grows with the window: on well_step 0.018 at k = 1
+/// and 0.25 at k = 5 (docs/coupling.md: a diagnostic, not a stop rule).
+#[test]
+fn exchange_change_grows_with_the_window() {
+    let dir = tmp("hard-exchange-change");
+    let scene = hard("well_step");
+    let change = |k: &str| {
+        let out = dir.join(format!("k{k}"));
+        run(&scene, &out, &["--sync-steps", k]).expect("well_step finishes");
+        summary(&out)["exchange_change"].as_f64().unwrap()
+    };
+    let (one, five) = (change("1"), change("5"));
+    assert!(one.is_finite() && one > 0.0, "k = 1: {one}");
+    assert!(five > 5.0 * one, "k = 1: {one}, k = 5: {five}");
+}
