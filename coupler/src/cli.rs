@@ -157,11 +157,9 @@ pub fn network(scene: &Path, out: &Path) -> Result<ExitCode> {
 pub fn paths(dirs: &[std::path::PathBuf], out: Option<&Path>) -> Result<ExitCode> {
     let mut runs = vec![];
     for d in dirs {
-        let name = d
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_else(|| d.display().to_string());
-        runs.push((name, crate::paths::read_report(d)?));
+        // The folder as given: with the usual …/NAME/out layouts a last component alone would
+        // name every run "out".
+        runs.push((d.display().to_string(), crate::paths::read_report(d)?));
     }
     println!("| run | fracture | tip | length, m | end deviation, m | largest deviation, m | chord angle | growth starts |");
     println!("|---|---|---|---|---|---|---|---|");
@@ -183,6 +181,13 @@ pub fn paths(dirs: &[std::path::PathBuf], out: Option<&Path>) -> Result<ExitCode
         }
     }
     if let Some(png) = out {
+        if runs.iter().all(|(_, r)| r.tips.is_empty()) {
+            eprintln!(
+                "fdem paths: no fracture tips in these runs (their scenes have no preset fractures with free ends): no {}",
+                png.display()
+            );
+            return Ok(ExitCode::SUCCESS);
+        }
         if let Some(dir) = png.parent().filter(|d| !d.as_os_str().is_empty()) {
             create_dir(dir)?;
         }

@@ -325,33 +325,56 @@ pub fn deviation_png(
     report: &FractureReport,
     path: &std::path::Path,
 ) -> fdem_scene::Result<()> {
-    let series = report
+    let series = tip_series(report, "", fdem_plot::Style::Line);
+    save_deviation_plot(
+        format!("{}: deviation of the grown paths", model.scene.name()),
+        series,
+        path,
+        (900, 600),
+    )
+}
+
+/// One line per tip of `report` (colour = tip index), labels prefixed by `prefix`.
+fn tip_series(
+    report: &FractureReport,
+    prefix: &str,
+    style: fdem_plot::Style,
+) -> Vec<fdem_plot::Series> {
+    report
         .tips
         .iter()
         .enumerate()
         .map(|(k, t)| {
             fdem_plot::Series::new(
                 format!(
-                    "fracture {} tip ({:.3}, {:.3})",
+                    "{prefix}fracture {} tip ({:.3}, {:.3})",
                     t.fracture, t.tip[0], t.tip[1]
                 ),
                 t.s.iter()
                     .copied()
                     .zip(t.deviation.iter().copied())
                     .collect(),
-                fdem_plot::Style::Line,
+                style,
                 k,
             )
         })
-        .collect();
+        .collect()
+}
+
+fn save_deviation_plot(
+    title: String,
+    series: Vec<fdem_plot::Series>,
+    path: &std::path::Path,
+    size: (u32, u32),
+) -> fdem_scene::Result<()> {
     let plot = fdem_plot::Plot {
-        title: format!("{}: deviation of the grown paths", model.scene.name()),
+        title,
         x_label: "arc length from the preset tip, m".into(),
         y_label: "deviation (left of the growth direction +), m".into(),
         series,
         ..Default::default()
     };
-    fdem_plot::save_png(&plot, path, (900, 600)).map_err(fdem_scene::Error::Other)
+    fdem_plot::save_png(&plot, path, size).map_err(fdem_scene::Error::Other)
 }
 
 /// The fracture report of a finished run: `dir/summary.json` → `fractures`.
@@ -372,8 +395,9 @@ pub fn read_report(dir: &std::path::Path) -> fdem_scene::Result<FractureReport> 
 }
 
 /// One PNG comparing the tip paths of several runs (deviation against arc length): one colour
-/// per tip, one line style per run, so the same tip of two runs (the same scene with another
-/// stress, mesh or coupling) sits side by side.
+/// per tip, one line style per run (line, line with markers, markers; repeating from the
+/// fourth run), so the same tip of two runs (the same scene with another stress, mesh or
+/// coupling) sits side by side.
 pub fn compare_png(
     runs: &[(String, FractureReport)],
     path: &std::path::Path,
@@ -387,30 +411,15 @@ pub fn compare_png(
         .iter()
         .enumerate()
         .flat_map(|(r, (name, report))| {
-            report.tips.iter().enumerate().map(move |(k, t)| {
-                fdem_plot::Series::new(
-                    format!(
-                        "{name}: fracture {} tip ({:.2}, {:.2})",
-                        t.fracture, t.tip[0], t.tip[1]
-                    ),
-                    t.s.iter()
-                        .copied()
-                        .zip(t.deviation.iter().copied())
-                        .collect(),
-                    styles[r % styles.len()],
-                    k,
-                )
-            })
+            tip_series(report, &format!("{name}: "), styles[r % styles.len()])
         })
         .collect();
-    let plot = fdem_plot::Plot {
-        title: "deviation of the grown paths".into(),
-        x_label: "arc length from the preset tip, m".into(),
-        y_label: "deviation (left of the growth direction +), m".into(),
+    save_deviation_plot(
+        "deviation of the grown paths".into(),
         series,
-        ..Default::default()
-    };
-    fdem_plot::save_png(&plot, path, (1000, 700)).map_err(fdem_scene::Error::Other)
+        path,
+        (1000, 700),
+    )
 }
 
 /// The network node nearest to `p` and its distance, m.

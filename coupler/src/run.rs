@@ -74,9 +74,13 @@ pub struct RunSummary {
     /// Implicit coupling: iterations over the run and per window (`None` for explicit schemes).
     pub coupling_iterations: Option<u64>,
     pub iterations_per_window: Option<f64>,
-    /// Largest median over 100 consecutive windows of the exchanged pressure's relative change
-    /// per window, |p_w − p_{w−1}|₂ / |p_w|₂ (the staggered step's interface residual; see
-    /// docs/coupling.md). `None` without a fluid.
+    /// Implicit coupling with IQN-ILS: restarts of its quasi-Newton model over the run
+    /// (`coupler/src/accelerate.rs`).
+    pub iqn_restarts: Option<u64>,
+    /// Largest median over 100 recorded windows of the exchanged pressure's relative change per
+    /// window, |p_w − p_{w−1}|₂ / |p_w|₂ (an explicit scheme's interface residual plus the
+    /// physical change per window; docs/coupling.md). `None` without a fluid or before 100
+    /// windows with pressure.
     pub exchange_change: Option<f64>,
     pub outputs: Vec<serde_json::Value>,
 }
@@ -467,7 +471,10 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
         fractures: paths.report,
         coupling_iterations: implicit.then_some(c.implicit.total),
         iterations_per_window: implicit.then(|| c.implicit.total as f64 / c.window.max(1) as f64),
-        exchange_change: c.fluid.is_some().then(|| c.exchange_change_max()),
+        iqn_restarts: (implicit
+            && c.implicit.acc.kind() == fdem_scene::scene::Acceleration::IqnIls)
+            .then_some(c.implicit.acc.resets),
+        exchange_change: c.exchange_change_max(),
         outputs,
     };
     let path = out.join("summary.json");

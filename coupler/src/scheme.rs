@@ -436,10 +436,11 @@ impl Coupler {
         Ok(())
     }
 
-    /// The largest median, over any 100 consecutive windows, of the exchange change
-    /// |p_w − p_{w−1}|₂ / |p_w|₂ (see `PressureMonitor`); 0 for runs shorter than that.
-    pub fn exchange_change_max(&self) -> f64 {
-        self.monitor.median_max
+    /// The largest median, over 100 recorded windows, of the exchange change
+    /// |p_w − p_{w−1}|₂ / |p_w|₂ (see `PressureMonitor`); `None` before 100 windows with
+    /// pressure were recorded.
+    pub fn exchange_change_max(&self) -> Option<f64> {
+        self.monitor.rel_change_median_max
     }
 
     /// Ends both participants.
@@ -474,28 +475,36 @@ fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
 /// change is above 10% of the pressure scale is a divergence (a physical transient does not
 /// double its increment for that long at that size).
 ///
-/// It also keeps the **exchange change** of each window, |p_w − p_{w−1}|₂ / |p_w|₂: in an
-/// explicit scheme the solid ran the window with p_{w−1} while the fluid ended it at p_w, so
-/// this is the staggered step's interface residual. Its median over the last
-/// `CHANGE_WINDOWS` windows, and the largest such median of the run, say how far the exchange
-/// lags the physics (a run that rings between windows without diverging shows it).
+/// It also keeps the **exchange change** of each window, |p_w − p_{w−1}|₂ / |p_w|₂
+/// (dimensionless): in an explicit scheme the solid ran the window with p_{w−1} while the fluid
+/// ended it at p_w, so it is the staggered step's interface residual plus the physical change
+/// over the window's steps; in a converged implicit run only the latter. Windows whose pressure
+/// norm is below 1 % of the largest so far are skipped (a filling or refilling network would
+/// report ratios near 1 from a pressure near 0). The largest median over `CHANGE_WINDOWS`
+/// recorded windows is the run's figure.
 #[derive(Debug, Default, Clone, serde::Serialize, serde::Deserialize)]
 struct PressureMonitor {
     last: Vec<f64>,
+    /// max |p_w − p_{w−1}| of the last window, Pa.
     last_change: f64,
     growing: u32,
-    /// Exchange changes of the last `CHANGE_WINDOWS` windows (ring buffer).
+    /// Exchange changes of the last `CHANGE_WINDOWS` recorded windows (ring buffer).
     #[serde(default)]
-    changes: Vec<f64>,
+    rel_changes: Vec<f64>,
+    /// Slot of `rel_changes` the next change goes to.
     #[serde(default)]
     next: usize,
-    /// Largest median of `changes` over the run.
+    /// Largest |p_w|₂ so far, Pa (the scale of the 1 % skip).
     #[serde(default)]
-    pub median_max: f64,
+    p_norm_max: f64,
+    /// Largest median of a full `rel_changes` over the run (`None` until it first fills).
+    #[serde(default)]
+    rel_change_median_max: Option<f64>,
 }
 
 impl PressureMonitor {
     const WINDOWS: u32 = 8;
+    /// Windows of the exchange change's running median.
     const CHANGE_WINDOWS: usize = 100;
 
     fn update(&mut self, p: &[f64], pmax: f64) -> bool {
@@ -509,8 +518,10 @@ impl PressureMonitor {
             d2 += (a - b) * (a - b);
             p2 += a * a;
         }
-        if p2 > 0.0 {
-            self.record_change((d2 / p2).sqrt());
+        let norm = p2.sqrt();
+        self.p_norm_max = self.p_norm_max.max(norm);
+        if norm > 0.01 * self.p_norm_max && norm > 0.0 {
+            self.record_change(d2.sqrt() / norm);
         }
         self.last.copy_from_slice(p);
         let grows = change > 2.0 * self.last_change && change > 0.1 * pmax;
@@ -520,17 +531,51 @@ impl PressureMonitor {
     }
 
     fn record_change(&mut self, a: f64) {
-        if self.changes.len() < Self::CHANGE_WINDOWS {
-            self.changes.push(a);
+        let n = Self::CHANGE_WINDOWS;
+        if self.rel_changes.len() < n {
+            self.rel_changes.push(a);
         } else {
-            self.changes[self.next] = a;
+            self.rel_changes[self.next] = a;
         }
-        self.next = (self.next + 1) % Self::CHANGE_WINDOWS;
-        if self.changes.len() == Self::CHANGE_WINDOWS {
-            let mut sorted = self.changes.clone();
+        self.next = (self.next + 1) % n;
+        if self.rel_changes.len() == n {
+            let mut sorted = self.rel_changes.clone();
             sorted.sort_by(f64::total_cmp);
-            let median = 0.5 * (sorted[49] + sorted[50]);
-            self.median_max = self.median_max.max(median);
+            let median = 0.5 * (sorted[n / 2 - 1] + sorted[n / 2]);
+            self.rel_change_median_max =
+                Some(self.rel_change_median_max.map_or(median, |m| m.max(median)));
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::PressureMonitor;
+
+    #[test]
+    fn exchange_change_is_the_largest_running_median_over_full_buffers() {
+        let mut m = PressureMonitor::default();
+        for v in 1..PressureMonitor::CHANGE_WINDOWS {
+            m.record_change(v as f64);
+        }
+        assert_eq!(m.rel_change_median_max, None, "99 windows: no median yet");
+        m.record_change(100.0);
+        assert_eq!(m.rel_change_median_max, Some(50.5));
+        // The ring wraps: 100 zeros bring the running median to 0, the maximum stays.
+        for _ in 0..100 {
+            m.record_change(0.0);
+        }
+        assert_eq!(m.rel_change_median_max, Some(50.5));
+        assert!(m.rel_changes.iter().all(|&v| v == 0.0));
+    }
+
+    #[test]
+    fn a_pressure_near_zero_is_not_a_change() {
+        // A network refilling from 1e-6 of its pressure scale would report a ratio near 1.
+        let mut m = PressureMonitor::default();
+        m.update(&[1e6, 1e6], 1e6);
+        m.update(&[1.1e6, 1e6], 1.1e6);
+        m.update(&[1.0, 0.0], 1.0);
+        assert_eq!(m.rel_changes.len(), 1, "{:?}", m.rel_changes);
     }
 }

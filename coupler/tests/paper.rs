@@ -93,14 +93,19 @@ fn a_fracture_cutting_to_a_free_edge_is_traced_to_it() {
     .stdout
     .clone();
     let table = String::from_utf8(table).unwrap();
-    assert_eq!(
-        table.lines().filter(|l| l.starts_with("| out |")).count(),
-        2
-    );
-    assert!(
-        table.contains(&format!("{:.3}", f(&right["length"]))),
-        "{table}"
-    );
+    let rows: Vec<Vec<&str>> = table
+        .lines()
+        .filter(|l| l.starts_with(&format!("| {} |", out.display())))
+        .map(|l| l.split('|').map(str::trim).collect())
+        .collect();
+    assert_eq!(rows.len(), 2, "{table}");
+    // | run | fracture | tip | length | …: the right tip's row carries its length.
+    let tip = format!("({:.3}, {:.3})", f(&right["tip"][0]), f(&right["tip"][1]));
+    let row = rows
+        .iter()
+        .find(|r| r[3] == tip)
+        .expect("the right tip's row");
+    assert_eq!(row[4], format!("{:.3}", f(&right["length"])), "{table}");
     assert!(std::fs::metadata(&png).unwrap().len() > 1000);
     let missing = fdem(&["paths", png.parent().unwrap().to_str().unwrap()]);
     assert_eq!(missing.status.code(), Some(2));

@@ -51,6 +51,8 @@ fn coupled_run_is_deterministic_across_runs_and_threads() {
         "broken_joints",
         "injected_volume",
         "fracture_tips",
+        "fractures",
+        "exchange_change",
     ] {
         assert_eq!(
             sa[key], sc[key],

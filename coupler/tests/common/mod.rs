@@ -66,12 +66,13 @@ pub fn json(out: &Output) -> serde_json::Value {
 
 /// coupled_small with implicit coupling and the given acceleration.
 pub fn implicit_scene(dir: &Path, acc: &str) -> PathBuf {
-    let text = std::fs::read_to_string(scene()).unwrap().replacen(
-        "scheme = \"gauss-seidel\"",
-        &format!("scheme = \"implicit\"\nacceleration = \"{acc}\"\nmax_iterations = 60"),
-        1,
-    );
-    let s = dir.join(format!("implicit_{acc}.toml"));
-    std::fs::write(&s, text).unwrap();
-    s
+    edited_scene(
+        &scene(),
+        dir,
+        &format!("implicit_{acc}.toml"),
+        &[(
+            "scheme = \"gauss-seidel\"",
+            &format!("scheme = \"implicit\"\nacceleration = \"{acc}\"\nmax_iterations = 60"),
+        )],
+    )
 }
