@@ -267,18 +267,27 @@ mod tests {
         ]
     }
 
-    fn iterate(kind: Acceleration) -> (usize, Vec<f64>) {
-        let mut acc = Accelerator::new(kind, 0.3, 0);
+    /// One window of fixed-point iteration on `h` from `p`: (iterations, the last input);
+    /// `max` iterations when it did not converge to 1e-12.
+    fn solve(
+        acc: &mut Accelerator,
+        h: &dyn Fn(&[f64]) -> Vec<f64>,
+        mut p: Vec<f64>,
+        max: usize,
+    ) -> (usize, Vec<f64>) {
         acc.start_window();
-        let mut p = vec![0.0; 3];
-        for k in 0..2000 {
+        for k in 0..max {
             let out = h(&p);
             if residual(&p, &out) < 1e-12 {
                 return (k, p);
             }
             p = acc.propose(&p, &out);
         }
-        (2000, p)
+        (max, p)
+    }
+
+    fn iterate(kind: Acceleration) -> (usize, Vec<f64>) {
+        solve(&mut Accelerator::new(kind, 0.3, 0), &h, vec![0.0; 3], 2000)
     }
 
     #[test]
@@ -314,25 +323,13 @@ mod tests {
         let h1 = |p: &[f64]| p.iter().map(|x| 0.9 * x + 1.0).collect::<Vec<_>>();
         let h2 = |p: &[f64]| p.iter().map(|x| -0.9 * x + 10.0).collect::<Vec<_>>();
         let mut acc = Accelerator::new(Acceleration::IqnIls, 0.5, 4);
-        let solve = |acc: &mut Accelerator, h: &dyn Fn(&[f64]) -> Vec<f64>, p0: f64| {
-            acc.start_window();
-            let mut p = vec![p0; 2];
-            for k in 0..100 {
-                let out = h(&p);
-                if residual(&p, &out) < 1e-12 {
-                    return (k, p);
-                }
-                p = acc.propose(&p, &out);
-            }
-            (100, p)
-        };
-        let (k1, p1) = solve(&mut acc, &h1, 0.0);
+        let (k1, p1) = solve(&mut acc, &h1, vec![0.0; 2], 100);
         assert!(
             k1 < 100 && (p1[0] - 10.0).abs() < 1e-9,
             "window 1: {k1}, {p1:?}"
         );
         assert_eq!(acc.resets, 0);
-        let (k2, p2) = solve(&mut acc, &h2, p1[0]);
+        let (k2, p2) = solve(&mut acc, &h2, vec![p1[0]; 2], 100);
         assert!(k2 < 100, "window 2 did not converge: {p2:?}");
         assert!((p2[0] - 10.0 / 1.9).abs() < 1e-9, "{p2:?}");
         assert!(acc.resets >= 1, "no restart");
