@@ -21,6 +21,8 @@ pub struct SolidParticipant {
     resumed_output: Option<Progress>,
     /// State at the start of the current window, for its re-runs (implicit coupling).
     start: Option<(u64, fdem_solid::Snapshot)>,
+    /// The pressure at the start of the next window, when it is ramped across the window.
+    ramp_from: Option<Vec<f64>>,
 }
 
 impl SolidParticipant {
@@ -36,6 +38,7 @@ impl SolidParticipant {
             writer: None,
             resumed_output: None,
             start: None,
+            ramp_from: None,
         })
     }
 }
@@ -73,6 +76,15 @@ impl Participant for SolidParticipant {
             .map_err(|e| Error::Other(format!("solid: pressure input: {e}")))
     }
 
+    fn interpolates_inputs(&self) -> bool {
+        true
+    }
+
+    fn set_inputs_start(&mut self, start: &Exchange) -> Result<()> {
+        self.ramp_from = Some(start.pressure.clone());
+        Ok(())
+    }
+
     fn advance(&mut self, w: &Window) -> Result<()> {
         if w.iteration == 0 {
             self.start = w.rerun.then(|| (w.index, self.solver.snapshot()));
@@ -80,7 +92,10 @@ impl Participant for SolidParticipant {
             self.solver
                 .restore_keeping_breaks(start_of(&self.start, w)?);
         }
-        self.solver.advance(w.steps)
+        match self.ramp_from.take() {
+            Some(from) => self.solver.advance_ramp(w.steps, &from),
+            None => self.solver.advance(w.steps),
+        }
     }
 
     fn get_outputs(&mut self, ex: &mut Exchange) -> Result<()> {
@@ -163,6 +178,8 @@ fn from_json<T: serde::de::DeserializeOwned>(v: serde_json::Value, who: &str) ->
 pub struct FluidParticipant {
     pub solver: FluidSolver,
     start: Option<(u64, fdem_fluid::FluidState)>,
+    /// The solid's outputs at the start of the next window, when its apertures are ramped.
+    ramp_from: Option<Exchange>,
 }
 
 impl FluidParticipant {
@@ -170,6 +187,7 @@ impl FluidParticipant {
         Ok(FluidParticipant {
             solver: FluidSolver::new(model)?,
             start: None,
+            ramp_from: None,
         })
     }
 }
@@ -191,11 +209,28 @@ impl Participant for FluidParticipant {
             )
             .map_err(|e| Error::Other(format!("fluid: aperture input: {e}")))
     }
+    fn interpolates_inputs(&self) -> bool {
+        true
+    }
+    fn set_inputs_start(&mut self, start: &Exchange) -> Result<()> {
+        self.ramp_from = Some(start.clone());
+        Ok(())
+    }
     fn advance(&mut self, w: &Window) -> Result<()> {
         if w.iteration == 0 {
             self.start = w.rerun.then(|| (w.index, self.solver.checkpoint()));
         } else {
             self.solver.restore(start_of(&self.start, w)?)?;
+        }
+        if let Some(s) = self.ramp_from.take() {
+            self.solver
+                .blend_conductance(
+                    &s.aperture_start,
+                    &s.aperture_end,
+                    &s.edge_length,
+                    &s.broken,
+                )
+                .map_err(|e| Error::Other(format!("fluid: window-start aperture input: {e}")))?;
         }
         self.solver.advance(w.t0, w.t1).map(|_| ())
     }

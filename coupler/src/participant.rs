@@ -110,6 +110,20 @@ pub trait Participant: Send {
     }
     /// Reads this participant's inputs from `ex`.
     fn set_inputs(&mut self, ex: &Exchange) -> Result<()>;
+    /// Whether [`Participant::set_inputs_start`] is supported.
+    fn interpolates_inputs(&self) -> bool {
+        false
+    }
+    /// For the next [`Participant::advance`] only: the inputs at the window's start `t0`
+    /// (`start`), from which they ramp linearly to those of the last `set_inputs` at `t1`
+    /// (`coupling.interpolation = "linear"`, implicit windows): the solid ramps the pressure
+    /// on the faces, the fluid takes the mean of the start and end conductances.
+    fn set_inputs_start(&mut self, _start: &Exchange) -> Result<()> {
+        Err(Error::Other(format!(
+            "{}: cannot interpolate its inputs across a window (coupling.interpolation = \"linear\" needs the in-process participants)",
+            self.label()
+        )))
+    }
     /// Advances over the window. Iteration 0 of a window starts from the current state (and
     /// the participant keeps that state); iteration k > 0 first returns to the state the
     /// window started from (implicit coupling re-runs a window until it converges). The same

@@ -9,7 +9,7 @@
 
 use crate::log::{LogReader, Topic, Window as LogWindow};
 use crate::participant::{Exchange, Participant, Role, Window};
-use fdem_scene::scene::CouplingScheme;
+use fdem_scene::scene::{CouplingScheme, Interpolation};
 use fdem_scene::{Error, Model, Result};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -106,6 +106,7 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayReport> {
     })?;
     check_sizes(&opts.log, first, &model)?;
     let mut p = participant(opts, &model, &scene)?;
+    let linear = model.scene.scene.coupling.interpolation == Interpolation::Linear;
     let mut report = ReplayReport {
         log: opts.log.clone(),
         participant: opts.role,
@@ -138,6 +139,7 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayReport> {
                         prev,
                         &lw,
                         it,
+                        linear,
                         &mut dt,
                         &mut ex,
                         &mut mine,
@@ -234,13 +236,16 @@ fn iteration_window(reader: &LogReader, cur: &LogWindow, it: u32) -> Result<LogW
 }
 
 /// One implicit iteration. The solid's step is chosen at iteration 0 (from the previous
-/// window's arrays, as in the run) and kept for the re-runs.
+/// window's arrays, as in the run) and kept for the re-runs; with `linear` the inputs ramp
+/// from the previous window's arrays (`coupling.interpolation`).
+#[allow(clippy::too_many_arguments)]
 fn replay_iteration(
     role: Role,
     p: &mut dyn Participant,
     prev: &LogWindow,
     cur: &LogWindow,
     it: u32,
+    linear: bool,
     dt: &mut f64,
     ex: &mut Exchange,
     mine: &mut Exchange,
@@ -266,6 +271,12 @@ fn replay_iteration(
         Role::Fluid => fill_solid(ex, cur)?,
     }
     p.set_inputs(ex)?;
+    if linear {
+        let mut start = ex.clone();
+        fill_solid(&mut start, prev)?;
+        start.pressure = field(prev, Topic::Pressure)?;
+        p.set_inputs_start(&start)?;
+    }
     p.advance(&w)?;
     p.get_outputs(mine)
 }

@@ -13,7 +13,7 @@ use crate::paths::{FractureReport, PathTracker};
 use crate::scheme::Coupler;
 use crate::stress_map::stress_png;
 use crate::tips::{fracture_tips, snapshot_png};
-use fdem_scene::scene::CouplingScheme;
+use fdem_scene::scene::{CouplingScheme, Interpolation};
 use fdem_scene::{Error, Model, Result};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -179,6 +179,20 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
     let mut c = Coupler::new(solid, fluid, coupling.scheme, sync_steps, sizes, kw)?;
     c.implicit = crate::scheme::Implicit::from_scene(coupling);
     c.implicit.record = !opts.no_log;
+    if coupling.interpolation == Interpolation::Linear {
+        let cannot = std::iter::once(&c.solid)
+            .chain(c.fluid.as_ref())
+            .find(|p| !p.interpolates_inputs());
+        if let Some(p) = cannot {
+            return Err(model.scene.error(
+                "coupling.interpolation",
+                format!(
+                    "\"linear\" needs participants that ramp their inputs across a window; {} cannot (use the in-process participants or \"constant\")",
+                    p.label()
+                ),
+            ));
+        }
+    }
     if let Some(cp) = &resume {
         let e =
             |err: Error| Error::Other(format!("{}: {err}", out.join(checkpoint::FILE).display()));

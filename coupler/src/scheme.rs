@@ -10,7 +10,7 @@
 
 use crate::accelerate::{residual, Accelerator};
 use crate::participant::{Diagnostics, Exchange, Participant, Role, Window};
-use fdem_scene::scene::{Coupling, CouplingScheme};
+use fdem_scene::scene::{Coupling, CouplingScheme, Interpolation};
 use fdem_scene::{Error, Result};
 use std::time::Instant;
 
@@ -75,6 +75,8 @@ pub struct Implicit {
     pub iterations: Vec<Iteration>,
     /// Iterations summed over the run.
     pub total: u64,
+    /// The pressure the solid sees inside the window: held, or ramped from the window's start.
+    pub interpolation: Interpolation,
 }
 
 /// One iteration of an implicit window: the pressure the solid received, the outputs of both
@@ -96,6 +98,7 @@ impl Implicit {
             record: false,
             iterations: vec![],
             total: 0,
+            interpolation: c.interpolation,
         }
     }
 }
@@ -300,6 +303,8 @@ impl Coupler {
         self.implicit.acc.start_window();
         self.implicit.iterations.clear();
         let mut p_in = self.ex.pressure.clone();
+        // The window's start values: both participants' converged outputs of the last window.
+        let start = (self.implicit.interpolation == Interpolation::Linear).then(|| self.ex.clone());
         let mut last = f64::NAN;
         for it in 0..self.implicit.max_iterations {
             let wi = Window {
@@ -309,6 +314,12 @@ impl Coupler {
             };
             self.ex.pressure.clone_from(&p_in);
             self.solid_inputs(ctx)?;
+            if let (Some(s), Some(fluid)) = (&start, self.fluid.as_mut()) {
+                self.solid
+                    .set_inputs_start(s)
+                    .map_err(|e| ctx(e, "solid"))?;
+                fluid.set_inputs_start(s).map_err(|e| ctx(e, "fluid"))?;
+            }
             self.staggered(&wi, ctx)?;
             let r = residual(&p_in, &self.ex.pressure);
             last = r;

@@ -10,7 +10,7 @@
 
 mod common;
 
-use common::{edited_scene, fdem, root, summary, tmp};
+use common::{edited_scene, fdem, replay, root, summary, tmp};
 use fdem_coupler::log::{EventKind, LogReader};
 use std::path::{Path, PathBuf};
 
@@ -122,6 +122,61 @@ fn close_reopen() {
 fn slivers_and_well_step_implicit_within_one_percent() {
     case("slivers", Some(0.01));
     case("well_step", Some(0.01));
+}
+
+/// On a path that cannot change (no joint can break) the window error is the coupling's
+/// alone: implicit k = 5 is +0.23 % from the k = 1 reference, +0.44 % with the inputs ramped
+/// across the window (`coupling.interpolation = "linear"`), which takes fewer iterations
+/// (docs/coupling.md, "Window error on a fixed path").
+#[test]
+fn fixed_path_implicit_within_one_percent_with_held_and_ramped_inputs() {
+    let dir = tmp("hard-fixed-path");
+    let scene = hard("fixed_path");
+    let edit = |name: &str, to: &str| {
+        edited_scene(
+            &scene,
+            &dir,
+            name,
+            &[(
+                "[coupling]\nscheme = \"gauss-seidel\"\nsync_steps",
+                &format!("[coupling]\nscheme = \"implicit\"\n{to}sync_steps"),
+            )],
+        )
+    };
+    let reference = run(&scene, &dir.join("ref"), &["--sync-steps", "1"]).expect("reference");
+    let per_window = |out: &Path| summary(out)["iterations_per_window"].as_f64().unwrap();
+    let held = dir.join("held");
+    let ramped = dir.join("ramped");
+    for (out, v) in [
+        (&held, run(&edit("held.toml", ""), &held, &[])),
+        (
+            &ramped,
+            run(
+                &edit("ramped.toml", "interpolation = \"linear\"\n"),
+                &ramped,
+                &[],
+            ),
+        ),
+    ] {
+        let v = v.unwrap_or_else(|| panic!("{}: implicit coupling stopped", out.display()));
+        let rel = (v - reference).abs() / reference;
+        eprintln!(
+            "fixed_path {}: {v:.6e} vs k = 1 {reference:.6e} ({rel:.2e}), {} iterations/window",
+            out.display(),
+            per_window(out)
+        );
+        assert!(
+            rel <= 0.01,
+            "{}: {rel:.3e} from the reference",
+            out.display()
+        );
+    }
+    assert!(per_window(&ramped) < per_window(&held));
+    // The ramp uses the last window's logged outputs: both participants replay bit for bit.
+    for who in ["solid", "fluid"] {
+        let (ok, r) = replay(&ramped.join("coupling.mcap"), who, &[]);
+        assert!(ok, "{who} replay of the ramped run: {r:#}");
+    }
 }
 
 /// Implicit accuracy is not held on these (only the no-garbage rule): stiff_fluid's implicit

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{fdem, implicit_scene, json, ok, root, scene, summary, tmp, FDEM};
+use common::{fdem, implicit_scene, json, ok, replay, root, scene, summary, tmp, FDEM};
 use std::path::Path;
 use std::process::Command;
 
@@ -20,13 +20,6 @@ fn run(dir: &Path, extra: &[&str]) {
     ];
     args.extend_from_slice(extra);
     ok(&fdem(&args));
-}
-
-fn replay(log: &Path, who: &str, extra: &[&str]) -> (bool, serde_json::Value) {
-    let mut args = vec!["replay", log.to_str().unwrap(), "--participant", who];
-    args.extend_from_slice(extra);
-    let out = fdem(&args);
-    (out.status.success(), json(&out))
 }
 
 #[test]

@@ -122,6 +122,23 @@ impl NetworkState {
         Ok(())
     }
 
+    /// Replaces the conductance of every active edge that was also open at `start` by the mean
+    /// of its value now and at `start` (a trapezoid over a window whose apertures move linearly
+    /// from `start` to the current ones: second order in the window). Edges that opened during
+    /// the window keep the current value.
+    pub fn blend_conductance(&mut self, start: &ApertureInput, params: &Params) -> Result<()> {
+        check_sizes(start, self.active.len())?;
+        check_values(start, &self.active)?;
+        for e in (0..self.active.len()).filter(|&e| self.active[e]) {
+            let l = start.edge_length[e];
+            if l > 0.0 {
+                let k0 = params.conductance(start.aperture_start[e], start.aperture_end[e], l);
+                self.k[e] = 0.5 * (self.k[e] + k0);
+            }
+        }
+        Ok(())
+    }
+
     /// Marks the wet network: breadth-first from the boundary cells over active edges.
     fn flood(&mut self, topo: &Topology, roots: &[u32]) {
         let n_edges = self.active.len();

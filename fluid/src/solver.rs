@@ -184,6 +184,26 @@ impl FluidSolver {
         Ok(())
     }
 
+    /// For the window after the last [`Self::set_apertures`]: the flow conductances become the
+    /// mean of those at the window's start apertures and at the set ones (waveform coupling,
+    /// `coupling.interpolation = "linear"`; the volume change is already spread over the
+    /// window). Same arrays as `set_apertures`, at the window's start.
+    pub fn blend_conductance(
+        &mut self,
+        aperture_start: &[f64],
+        aperture_end: &[f64],
+        edge_length: &[f64],
+        broken: &[bool],
+    ) -> Result<()> {
+        let start = ApertureInput {
+            aperture_start,
+            aperture_end,
+            edge_length,
+            broken,
+        };
+        self.geom.blend_conductance(&start, &self.params)
+    }
+
     /// The fill update for the geometry change since the last window (paper eqs. 13–14, the
     /// −ΔV/V_m term), and initial fill for cells that just became wet.
     fn apply_volume_change(&mut self) {

@@ -634,6 +634,14 @@ fn validate(l: &LoadedScene) -> Result<()> {
     if !(w > 0.0 && w <= 1.0) {
         return err("coupling.relaxation", format!("must be in (0, 1], got {w}"));
     }
+    if s.coupling.interpolation == Interpolation::Linear
+        && s.coupling.scheme != CouplingScheme::Implicit
+    {
+        return err(
+            "coupling.interpolation",
+            "\"linear\" needs coupling.scheme = \"implicit\" (an explicit window does not know the pressure at its end)".into(),
+        );
+    }
     non_negative("output.interval", s.output.interval)?;
     if let Some([a, b]) = s.output.view {
         finite2("output.view", a)?;

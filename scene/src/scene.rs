@@ -485,6 +485,21 @@ pub struct Coupling {
     /// IQN-ILS: past windows whose secant information is reused.
     #[serde(default = "default_reuse")]
     pub reuse: usize,
+    /// How the solid sees the pressure across an implicit window.
+    #[serde(default)]
+    pub interpolation: Interpolation,
+}
+
+/// The pressure the solid sees inside a sync window (DESIGN §7).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Interpolation {
+    /// The exchanged pressure held over the window's steps (first order in the window).
+    #[default]
+    Constant,
+    /// Implicit scheme only: the pressure ramped linearly in time from the window's start value
+    /// to the iterate at its end (second order in the window; waveform coupling).
+    Linear,
 }
 
 /// Acceleration of the implicit coupling iterations.
@@ -527,6 +542,7 @@ impl Default for Coupling {
             acceleration: Acceleration::default(),
             relaxation: default_relaxation(),
             reuse: default_reuse(),
+            interpolation: Interpolation::default(),
         }
     }
 }

@@ -76,3 +76,11 @@ pub fn implicit_scene(dir: &Path, acc: &str) -> PathBuf {
         )],
     )
 }
+
+/// `fdem replay LOG --participant WHO [extra]`: (exit success, the JSON report).
+pub fn replay(log: &Path, who: &str, extra: &[&str]) -> (bool, serde_json::Value) {
+    let mut args = vec!["replay", log.to_str().unwrap(), "--participant", who];
+    args.extend_from_slice(extra);
+    let out = fdem(&args);
+    (out.status.success(), json(&out))
+}

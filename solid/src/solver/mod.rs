@@ -258,24 +258,17 @@ impl SolidSolver {
     /// Sets the fluid pressure at every hydraulic node (network order), Pa. It loads the faces of
     /// broken joints (paper eqs. 16–18) and pressurised hole walls from the next step on.
     pub fn set_pressure(&mut self, p: &[f64]) -> Result<()> {
-        if p.len() != self.pressure.len() {
-            return Err(Error::Other(format!(
-                "pressure array has {} values but the network has {} nodes",
-                p.len(),
-                self.pressure.len()
-            )));
-        }
-        if let Some(i) = p.iter().position(|v| !v.is_finite()) {
-            return Err(Error::Other(format!(
-                "pressure at network node {i} is not finite ({})",
-                p[i]
-            )));
-        }
+        check_pressure(p, self.pressure.len())?;
+        self.apply_pressure(p);
+        Ok(())
+    }
+
+    /// [`Self::set_pressure`] of a checked array.
+    fn apply_pressure(&mut self, p: &[f64]) {
         self.pressure.copy_from_slice(p);
         for (j, net) in self.joint_net.iter().enumerate() {
             self.joints.pressure[j] = net.map(|k| if k == u32::MAX { 0.0 } else { p[k as usize] });
         }
-        Ok(())
     }
 
     /// Pressure at every network node, Pa.
@@ -309,4 +302,21 @@ impl SolidSolver {
             }
         }
     }
+}
+
+/// A pressure input: one finite value per network node.
+fn check_pressure(p: &[f64], n: usize) -> Result<()> {
+    if p.len() != n {
+        return Err(Error::Other(format!(
+            "pressure array has {} values but the network has {n} nodes",
+            p.len()
+        )));
+    }
+    if let Some(i) = p.iter().position(|v| !v.is_finite()) {
+        return Err(Error::Other(format!(
+            "pressure at network node {i} is not finite ({})",
+            p[i]
+        )));
+    }
+    Ok(())
 }

@@ -12,17 +12,49 @@ impl SolidSolver {
     /// `n` steps. Stops with an error naming the cure on NaN, element inversion or exponential
     /// energy growth.
     pub fn advance(&mut self, n: u64) -> Result<()> {
+        self.advance_with(n, None)
+    }
+
+    /// `n` steps with the fluid pressure ramped linearly in time (waveform coupling, DESIGN §7):
+    /// step k of n (from t₀ + k Δt) loads the faces with `from` + (k/n)(p − `from`), where
+    /// `from` is the pressure at the start of the first step (network order, Pa) and p the one
+    /// last given to [`Self::set_pressure`] (at the end of the n-th step), which holds again
+    /// afterwards. Equal arrays give the constant-pressure steps bit for bit.
+    pub fn advance_ramp(&mut self, n: u64, from: &[f64]) -> Result<()> {
+        check_pressure(from, self.pressure.len())?;
+        let to = self.pressure.clone();
+        let out = self.advance_with(n, Some((from, &to)));
+        self.apply_pressure(&to);
+        out
+    }
+
+    fn advance_with(&mut self, n: u64, ramp: Option<(&[f64], &[f64])>) -> Result<()> {
         let pool = self.pool.take();
         let out = match &pool {
-            Some(p) => p.install(|| self.advance_inner(n)),
-            None => self.advance_inner(n),
+            Some(p) => p.install(|| self.advance_inner(n, ramp)),
+            None => self.advance_inner(n, ramp),
         };
         self.pool = pool;
         out
     }
 
-    fn advance_inner(&mut self, n: u64) -> Result<()> {
+    fn advance_inner(&mut self, n: u64, ramp: Option<(&[f64], &[f64])>) -> Result<()> {
+        let mut p = vec![
+            0.0;
+            if ramp.is_some() {
+                self.pressure.len()
+            } else {
+                0
+            }
+        ];
         for k in 0..n {
+            if let Some((from, to)) = ramp {
+                let s = k as f64 / n as f64;
+                for ((p, &a), &b) in p.iter_mut().zip(from).zip(to) {
+                    *p = a + s * (b - a);
+                }
+                self.apply_pressure(&p);
+            }
             // The sums (kinetic energy, residual, non-finite flag) are formed on the last step of
             // a call and on every monitoring step; the checks run there.
             let stats = k + 1 == n || (self.steps + 1) % MONITOR_EVERY == 0;

@@ -259,3 +259,46 @@ fn a_re_run_keeps_the_joints_that_opened_to_flow_by_softening() {
     s.restore(&start);
     assert!(open(&s).iter().filter(|&&o| o).count() < now.iter().filter(|&&o| o).count());
 }
+
+/// `advance_ramp` is the constant-pressure steps when the two ends agree (bit for bit), and
+/// otherwise step k of n loads the faces with from + (k/n)(to − from) — the same as setting
+/// that pressure before each single step — and leaves `to` in force.
+#[test]
+fn ramped_pressure_is_the_stepwise_interpolation_and_equal_ends_change_nothing() {
+    let model = crate::verify::inline("r", &CRACK.replace("PRESSURE", "")).unwrap();
+    let n = model.network.n_nodes();
+    let to: Vec<f64> = (0..n).map(|i| 1.0e6 + 1.0e4 * i as f64).collect();
+    let from: Vec<f64> = to.iter().map(|p| 0.25 * p).collect();
+    let fresh = || {
+        let mut s = SolidSolver::new(&model).unwrap();
+        s.set_pressure(&to).unwrap();
+        s
+    };
+    let (mut held, mut same) = (fresh(), fresh());
+    held.advance(40).unwrap();
+    same.advance_ramp(40, &to).unwrap();
+    assert_eq!(held.positions(), same.positions());
+
+    let (mut ramp, mut manual) = (fresh(), fresh());
+    ramp.advance_ramp(40, &from).unwrap();
+    for k in 0..40 {
+        let s = k as f64 / 40.0;
+        let p: Vec<f64> = from
+            .iter()
+            .zip(&to)
+            .map(|(&a, &b)| a + s * (b - a))
+            .collect();
+        manual.set_pressure(&p).unwrap();
+        manual.step().unwrap();
+    }
+    manual.set_pressure(&to).unwrap();
+    // The single steps form the monitoring sums at every step; positions do not depend on that.
+    assert_eq!(ramp.positions(), manual.positions());
+    assert_ne!(
+        ramp.positions(),
+        held.positions(),
+        "the ramp must load differently"
+    );
+    assert_eq!(ramp.pressure(), &to[..]);
+    assert!(ramp.advance_ramp(1, &from[1..]).is_err());
+}
