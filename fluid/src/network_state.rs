@@ -67,13 +67,30 @@ impl NetworkState {
     ) -> Result<()> {
         let n = kinds.len();
         check_sizes(input, n)?;
-        self.active.clear();
-        self.active
-            .extend(kinds.iter().zip(input.broken).map(|(k, &b)| match k {
-                EdgeKind::Well { .. } => true,
-                EdgeKind::Joint { preset, .. } => *preset || b,
-            }));
-        check_values(input, &self.active)?;
+        let active_at = |e: usize| match &kinds[e] {
+            EdgeKind::Well { .. } => true,
+            EdgeKind::Joint { preset, .. } => *preset || input.broken[e],
+        };
+        // Checked before anything changes: rejected arrays leave the last geometry in place.
+        let valid = (0..n).all(|e| {
+            let (a, b, l) = (
+                input.aperture_start[e],
+                input.aperture_end[e],
+                input.edge_length[e],
+            );
+            a.is_finite()
+                && b.is_finite()
+                && l.is_finite()
+                && (l > 0.0 || (l == 0.0 && !active_at(e)))
+        });
+        if !valid {
+            // The message names the first bad entry of the first bad array.
+            let active: Vec<bool> = (0..n).map(active_at).collect();
+            check_values(input, &active)?;
+        }
+        self.active.resize(n, false);
+        self.k.resize(n, 0.0);
+        self.edge_volume.resize(n, 0.0);
         self.length.clear();
         self.length.extend_from_slice(input.edge_length);
         // The heads depend on the fixed node heights only: computed once.
@@ -83,18 +100,22 @@ impl NetworkState {
                 params.gravity_head(topo.cell_y[ca as usize], topo.cell_y[cb as usize])
             }));
         }
-        // Permeability and volume are read on wet (hence active) edges only: the pass over
-        // all edges stays a cheap copy when few are broken (most joints of a large mesh).
-        self.k.clear();
-        self.k.resize(n, 0.0);
-        self.edge_volume.clear();
-        self.edge_volume.resize(n, 0.0);
+        // One pass over all edges (this runs every sync window, and most joints of a large mesh
+        // are intact): activity, and permeability and volume, which are read on wet (hence
+        // active) edges only.
         let d0 = params.initial_aperture;
-        for e in (0..n).filter(|&e| self.active[e]) {
-            let (a, b) = (input.aperture_start[e], input.aperture_end[e]);
-            let l = input.edge_length[e];
-            self.k[e] = params.conductance(a, b, l);
-            self.edge_volume[e] = 0.5 * (a.max(d0) + b.max(d0)) * l;
+        for e in 0..n {
+            let active = active_at(e);
+            self.active[e] = active;
+            if active {
+                let (a, b) = (input.aperture_start[e], input.aperture_end[e]);
+                let l = input.edge_length[e];
+                self.k[e] = params.conductance(a, b, l);
+                self.edge_volume[e] = 0.5 * (a.max(d0) + b.max(d0)) * l;
+            } else {
+                self.k[e] = 0.0;
+                self.edge_volume[e] = 0.0;
+            }
         }
         self.flood(topo, bc_cells);
         self.volume.clear();

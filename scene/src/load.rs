@@ -322,6 +322,15 @@ fn validate(l: &LoadedScene) -> Result<()> {
                 format!("must lie in (0, 1], got {}", so.dt_safety),
             );
         }
+        if !(so.mass_scaling >= 0.0 && so.mass_scaling < 1.0) {
+            return err(
+                "solid.mass_scaling",
+                format!(
+                    "must be 0 (off) or in (0, 1): the fraction of the solid's critical step the coupled step keeps; got {}",
+                    so.mass_scaling
+                ),
+            );
+        }
         finite2("solid.gravity", so.gravity)?;
         for (i, iv) in so.initial_velocity.iter().enumerate() {
             if iv.region.len() < 3 {

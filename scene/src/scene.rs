@@ -172,6 +172,11 @@ pub struct Solid {
     /// Fraction of the critical step used by `dt = "auto"`.
     #[serde(default = "default_dt_safety")]
     pub dt_safety: f64,
+    /// Selective mass scaling, –: in a coupled run, mass is added to the fracture-face nodes the
+    /// pressurised fluid stiffens (k_f = K_w L²/V, DESIGN §7) so that the coupled critical step
+    /// stays at least this fraction of the solid's own; 0 = off, else in (0, 1).
+    #[serde(default)]
+    pub mass_scaling: f64,
     /// Gravitational acceleration [g_x, g_y] acting on the rock, m/s² (e.g. [0, -9.81]).
     #[serde(default)]
     pub gravity: [f64; 2],

@@ -27,6 +27,9 @@ pub struct StepRule {
     pub safety: f64,
     /// K_w and δ₀ of the scene's fluid (the pressure stiffening of the faces), if any.
     pub fluid: Option<(f64, f64)>,
+    /// `[solid] mass_scaling`: the fraction of the solid's critical step the coupled step
+    /// keeps by selective mass scaling (0 = off).
+    pub mass_scaling: f64,
 }
 
 impl StepRule {
@@ -42,6 +45,7 @@ impl StepRule {
                 .fluid
                 .as_ref()
                 .map(|f| (f.bulk_modulus, f.initial_aperture)),
+            mass_scaling: solid.map(|s| s.mass_scaling).unwrap_or(0.0),
         }
     }
 
@@ -73,8 +77,34 @@ impl StepRule {
     }
 
     /// The step for the next window, s: the fixed `[solid] dt` (refused above the coupled
-    /// critical step) or safety × the coupled critical step.
+    /// critical step) or safety × the coupled critical step. Refuses a rule with mass scaling
+    /// (which changes the solver: [`Self::scaled_step`]).
     pub fn step(&self, solver: &SolidSolver, network: &Network, ex: &ExchangeView) -> Result<f64> {
+        if self.mass_scaling > 0.0 {
+            return Err(Error::Other(
+                "solid.mass_scaling: this solid participant cannot scale masses (the in-process solid can); set solid.mass_scaling = 0".into(),
+            ));
+        }
+        let k = self.checked_stiffness(network, ex)?;
+        self.step_for(solver, &k)
+    }
+
+    /// [`Self::step`] after the selective mass scaling of `[solid] mass_scaling` (if any) for
+    /// this window's fluid stiffness.
+    pub fn scaled_step(
+        &self,
+        solver: &mut SolidSolver,
+        network: &Network,
+        ex: &ExchangeView,
+    ) -> Result<f64> {
+        let k = self.checked_stiffness(network, ex)?;
+        if self.mass_scaling > 0.0 {
+            solver.scale_face_masses(&k, self.mass_scaling)?;
+        }
+        self.step_for(solver, &k)
+    }
+
+    fn checked_stiffness(&self, network: &Network, ex: &ExchangeView) -> Result<Vec<f64>> {
         for (name, n, want) in [
             ("aperture_start", ex.aperture_start.len(), network.n_edges()),
             ("aperture_end", ex.aperture_end.len(), network.n_edges()),
@@ -88,7 +118,11 @@ impl StepRule {
                 )));
             }
         }
-        let critical = solver.critical_step_with(&self.fluid_stiffness(network, ex))?;
+        Ok(self.fluid_stiffness(network, ex))
+    }
+
+    fn step_for(&self, solver: &SolidSolver, k: &[f64]) -> Result<f64> {
+        let critical = solver.critical_step_with(k)?;
         match self.fixed_dt {
             Some(dt) if dt > critical => Err(Error::Other(format!(
                 "solid.dt = {dt:e} s exceeds the coupled critical step {critical:e} s: the pressurised fluid stiffens the fracture faces (k_f = K_w L²/V, DESIGN §7) and the explicit solid would diverge. Cure: solid.dt = \"auto\", a smaller fixed dt, or implicit coupling"

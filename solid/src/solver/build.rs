@@ -269,6 +269,7 @@ impl SolidSolver {
             pressure: vec![0.0; model.network.n_nodes()],
             joint_net,
             net_inv_mass,
+            node_net,
             zeta,
             joint_order,
             joint_index,

@@ -4,29 +4,46 @@
 use super::*;
 
 impl SolidSolver {
-    /// Apertures, lengths and broken flags of every hydraulic edge, written into `out`
-    /// (resized on first use).
+    /// Apertures, lengths and broken flags of every hydraulic edge, written into `out`: an
+    /// empty `Apertures` or one last written by a solver of the same model (only the joints
+    /// open then or now are rewritten; this runs every sync window).
     pub fn apertures_into(&self, out: &mut Apertures) {
         let nj = self.joints.len();
         let ne = nj + self.well_aperture.len();
-        out.start.resize(ne, 0.0);
-        out.end.resize(ne, 0.0);
-        out.length.resize(ne, 0.0);
-        out.broken.resize(ne, false);
+        // An intact joint passes no flow: zero apertures, its initial length.
+        let intact = |out: &mut Apertures, j: usize, k: usize| {
+            out.start[j] = 0.0;
+            out.end[j] = 0.0;
+            out.length[j] = self.joints.h0[k];
+            out.broken[j] = false;
+        };
+        if out.start.len() != ne || out.open.iter().any(|&j| j as usize >= nj) {
+            *out = Apertures {
+                start: vec![0.0; ne],
+                end: vec![0.0; ne],
+                length: vec![0.0; ne],
+                broken: vec![false; ne],
+                open: vec![],
+            };
+            for k in 0..nj {
+                intact(out, self.joint_order[k] as usize, k);
+            }
+        }
+        for i in 0..out.open.len() {
+            let j = out.open[i] as usize;
+            intact(out, j, self.joint_index[j] as usize);
+        }
+        out.open.clear();
         for k in 0..nj {
-            let j = self.joint_order[k] as usize;
-            let broken = self
+            if !self
                 .joint_law
-                .open_to_flow(self.joints.broken[k], &self.joints.damage[k]);
-            out.broken[j] = broken;
-            if !broken {
-                // No flow through an intact joint: its geometry is not needed (most joints of
-                // a large mesh are intact, and this runs every sync window).
-                out.start[j] = 0.0;
-                out.end[j] = 0.0;
-                out.length[j] = self.joints.h0[k];
+                .open_to_flow(self.joints.broken[k], &self.joints.damage[k])
+            {
                 continue;
             }
+            let j = self.joint_order[k] as usize;
+            out.open.push(j as u32);
+            out.broken[j] = true;
             let p = self.joints.nodes[k].map(|q| self.x[q as usize]);
             let (_, _, h) = frame(&p);
             let (o, _) = end_separation(&p);

@@ -52,6 +52,9 @@ pub struct Apertures {
     pub length: Vec<f64>,
     /// Broken (flowing) edge: broken joints and all well edges.
     pub broken: Vec<bool>,
+    /// Joint edges the last [`SolidSolver::apertures_into`] wrote as open: the next call
+    /// rewrites only those and the joints open then (most joints of a large mesh stay intact).
+    open: Vec<u32>,
 }
 
 /// A copy of the evolving state, for checkpoints of implicit coupling and FMU states
@@ -127,6 +130,8 @@ pub struct SolidSolver {
     /// Largest 1/m of the FDEM nodes at each network node (0 where none), for the coupled
     /// critical step.
     net_inv_mass: Vec<f64>,
+    /// Network node of each FDEM node (u32::MAX: none).
+    node_net: Vec<u32>,
     /// Element viscous damping ratio ζ at ω_max.
     zeta: f64,
     /// Internal joint k → discretisation joint id, and the inverse.
@@ -216,6 +221,45 @@ impl SolidSolver {
         }
         let omega = (self.critical.omega_max.powi(2) + extra).sqrt();
         Ok(2.0 / omega * ((1.0 + self.zeta * self.zeta).sqrt() - self.zeta))
+    }
+
+    /// Selective mass scaling (`[solid] mass_scaling`): the FDEM nodes of every network node i
+    /// with an extra face stiffness `k[i]` > 0 (N/m, e.g. the fluid's k_f) get the mass
+    /// max(m, 2 kᵢ / ((1/f² − 1) ω²)), ω the solid's highest frequency, so that
+    /// [`Self::critical_step_with`] stays at least `f` × the solid's own critical step; every
+    /// other node has its own mass again. Only the inertia (and the damping force ξ m v) of
+    /// those nodes changes; the kinetic energy reported stays that of the true masses. `f` in
+    /// (0, 1).
+    pub fn scale_face_masses(&mut self, k: &[f64], f: f64) -> Result<()> {
+        if k.len() != self.net_inv_mass.len() {
+            return Err(Error::Other(format!(
+                "stiffness array has {} values but the network has {} nodes",
+                k.len(),
+                self.net_inv_mass.len()
+            )));
+        }
+        if !(f > 0.0 && f < 1.0) {
+            return Err(Error::Other(format!(
+                "solid.mass_scaling must lie in (0, 1), got {f}"
+            )));
+        }
+        let room = (1.0 / (f * f) - 1.0) * self.critical.omega_max.powi(2);
+        self.net_inv_mass.fill(0.0);
+        for (i, &net) in self.node_net.iter().enumerate() {
+            if net == u32::MAX {
+                continue;
+            }
+            let ki = k[net as usize];
+            let m = if ki > 0.0 && ki.is_finite() {
+                self.mass[i].max(2.0 * ki / room)
+            } else {
+                self.mass[i]
+            };
+            self.inv_mass[i] = 1.0 / m;
+            let im = &mut self.net_inv_mass[net as usize];
+            *im = im.max(self.inv_mass[i]);
+        }
+        Ok(())
     }
 
     /// Changes the time step, s; it must not exceed the solid's critical step (for a coupled

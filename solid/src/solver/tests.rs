@@ -302,3 +302,40 @@ fn ramped_pressure_is_the_stepwise_interpolation_and_equal_ends_change_nothing()
     assert_eq!(ramp.pressure(), &to[..]);
     assert!(ramp.advance_ramp(1, &from[1..]).is_err());
 }
+
+/// Selective mass scaling keeps the coupled critical step at `f` × the solid's own however
+/// stiff the fluid (DESIGN §7's 8.8e12 N/m), and a stiffness of zero gives every node its own
+/// mass back (the same steps, bit for bit, as a solver never scaled).
+#[test]
+fn mass_scaling_keeps_the_step_and_undoes_itself() {
+    let model = crate::bench::jointed_square(0.2).unwrap();
+    let mut s = SolidSolver::new(&model).unwrap();
+    let n = model.network.n_nodes();
+    let base = s.critical_step().dt;
+    let stiff = vec![8.8e12; n];
+    let unscaled = s.critical_step_with(&stiff).unwrap();
+    assert!(unscaled < 0.5 * base, "{unscaled} vs {base}");
+    s.scale_face_masses(&stiff, 0.7).unwrap();
+    let scaled = s.critical_step_with(&stiff).unwrap();
+    assert!(
+        (scaled / base - 0.7).abs() < 1e-9 * 0.7 || scaled > 0.7 * base,
+        "{scaled} vs 0.7 × {base}"
+    );
+    assert!(scaled < base);
+    assert!(s.scale_face_masses(&stiff, 1.0).is_err());
+    assert!(s.scale_face_masses(&stiff[1..], 0.7).is_err());
+
+    s.scale_face_masses(&vec![0.0; n], 0.7).unwrap();
+    assert_eq!(s.critical_step_with(&stiff).unwrap(), unscaled);
+    let mut fresh = SolidSolver::new(&model).unwrap();
+    let v: Vec<[f64; 2]> = s
+        .reference_positions()
+        .iter()
+        .map(|&[x, y]| [y, -x])
+        .collect();
+    for t in [&mut s, &mut fresh] {
+        t.set_velocities(&v).unwrap();
+        t.advance(50).unwrap();
+    }
+    assert_eq!(s.positions(), fresh.positions());
+}
