@@ -63,9 +63,7 @@ impl Participant for SolidParticipant {
             broken: &ex.broken,
             pressure: &ex.pressure,
         };
-        let dt = self
-            .rule
-            .scaled_step(&mut self.solver, &self.network, &view)?;
+        let dt = self.rule.step(&mut self.solver, &self.network, &view)?;
         if dt != self.solver.dt() {
             self.solver.set_dt(dt)?;
         }

@@ -77,21 +77,9 @@ impl StepRule {
     }
 
     /// The step for the next window, s: the fixed `[solid] dt` (refused above the coupled
-    /// critical step) or safety × the coupled critical step. Refuses a rule with mass scaling
-    /// (which changes the solver: [`Self::scaled_step`]).
-    pub fn step(&self, solver: &SolidSolver, network: &Network, ex: &ExchangeView) -> Result<f64> {
-        if self.mass_scaling > 0.0 {
-            return Err(Error::Other(
-                "solid.mass_scaling: this solid participant cannot scale masses (the in-process solid can); set solid.mass_scaling = 0".into(),
-            ));
-        }
-        let k = self.checked_stiffness(network, ex)?;
-        self.step_for(solver, &k)
-    }
-
-    /// [`Self::step`] after the selective mass scaling of `[solid] mass_scaling` (if any) for
-    /// this window's fluid stiffness.
-    pub fn scaled_step(
+    /// critical step) or safety × the coupled critical step, after the selective mass scaling
+    /// of `[solid] mass_scaling` (if any) for this window's fluid stiffness.
+    pub fn step(
         &self,
         solver: &mut SolidSolver,
         network: &Network,

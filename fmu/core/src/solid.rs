@@ -6,6 +6,9 @@
 //! Optional input `dt_in` (s, default 0): a master that fixes the step of a window (implicit
 //! coupling re-runs a window with other pressures, which may change `dt`) sets it; 0 means
 //! the rule's `dt`. It must not exceed the solid's critical step (refused otherwise).
+//! With `[solid] mass_scaling`, computing the rule's `dt` (reading the output, or a doStep with
+//! `dt_in` = 0) also scales the fluid-loaded face masses for the window, as the in-process
+//! solid does when the coupler asks for its step; a re-run given `dt_in` keeps them.
 //! Optional input `keep_broken` (Boolean, default false): when true, fmi3SetFMUState keeps
 //! the joints broken now broken (damage is irreversible across the re-runs of an implicit
 //! window; [`fdem_solid::SolidSolver::restore_keeping_breaks`]) — what the in-process solid
@@ -159,7 +162,10 @@ impl SolidModel {
         );
     }
 
-    fn step(&self, inputs: &Inputs) -> Result<f64, String> {
+    /// The rule's step for the current inputs; with `solid.mass_scaling` it also scales the
+    /// face masses for the window (as the in-process solid does when the coupler asks for the
+    /// step: reading `dt` once per window keeps implicit re-runs, given `dt_in`, on them).
+    fn step(&mut self, inputs: &Inputs) -> Result<f64, String> {
         let view = ExchangeView {
             aperture_start: &self.apertures.start,
             aperture_end: &self.apertures.end,
@@ -168,7 +174,7 @@ impl SolidModel {
             pressure: inputs.f64(VR_PRESSURE),
         };
         self.rule
-            .step(&self.solver, &self.network, &view)
+            .step(&mut self.solver, &self.network, &view)
             .map_err(|e| e.to_string())
     }
 }
