@@ -149,7 +149,9 @@ impl NetworkState {
     /// the window keep the current value.
     pub fn blend_conductance(&mut self, start: &ApertureInput, params: &Params) -> Result<()> {
         check_sizes(start, self.active.len())?;
-        check_values(start, &self.active)?;
+        // Checked against the edges open at the start: an edge that broke during the window
+        // has no length there (and keeps its current conductance).
+        check_values(start, start.broken)?;
         for e in (0..self.active.len()).filter(|&e| self.active[e]) {
             let l = start.edge_length[e];
             if l > 0.0 {

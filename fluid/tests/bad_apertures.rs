@@ -109,3 +109,28 @@ fn inconsistent_network_is_an_error() {
         .to_string();
     assert!(err.contains("edge 2 refers to node"), "{err}");
 }
+
+/// The window-start arrays of `blend_conductance` (coupling.interpolation = "linear") are
+/// checked against the edges open at the start: an edge that opened during the window has no
+/// length there and is accepted; a NaN start aperture is still an error naming the array.
+#[test]
+fn window_start_arrays_may_have_edges_that_opened_during_the_window() {
+    let mut s = solver();
+    let len = s.network().edge_length.clone();
+    s.set_apertures(&[2e-5; 5], &[2e-5; 5], &len, &[true; 5])
+        .unwrap();
+    let mut start_len = len.clone();
+    start_len[4] = 0.0;
+    let start_broken = [true, true, true, true, false];
+    s.blend_conductance(&[1e-5; 5], &[1e-5; 5], &start_len, &start_broken)
+        .expect("an edge intact at the window start");
+    let mut bad = [1e-5; 5];
+    bad[2] = f64::NAN;
+    let err = s
+        .blend_conductance(&bad, &[1e-5; 5], &start_len, &start_broken)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("aperture_start[2]"), "{err}");
+    run(&mut s, 1e-2, 2);
+    assert!(s.pressure().iter().all(|p| p.is_finite() && *p >= 0.0));
+}
