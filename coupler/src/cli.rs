@@ -359,7 +359,7 @@ fn print_report(r: &Report) {
 pub fn run(opts: &crate::run::RunOptions) -> Result<ExitCode> {
     let s = crate::run::run(opts)?;
     eprintln!(
-        "{}: {} windows, {} solid steps to t = {:.4e} s in {:.2} s (solid {:.2} s, fluid {:.2} s, exchange {:.2} s, log {:.2} s, output {:.2} s){}; {} broken joints; injection pressure {} Pa; wrote {}",
+        "{}: {} windows, {} solid steps to t = {:.4e} s in {:.2} s (solid {:.2} s, fluid {:.2} s, exchange {:.2} s, log {:.2} s, output {:.2} s{}){}; {} broken joints; injection pressure {} Pa; wrote {}",
         s.scene.display(),
         s.windows,
         s.steps,
@@ -370,6 +370,15 @@ pub fn run(opts: &crate::run::RunOptions) -> Result<ExitCode> {
         s.wall_split.exchange_s,
         s.wall_split.logging_s,
         s.wall_split.output_s,
+        match &s.window_check {
+            Some(c) if c.count > 0 => format!(
+                ", window checks {:.2} s: {} of them, largest defect {:.3}",
+                s.wall_split.check_s,
+                c.count,
+                c.max.map_or(0.0, |m| m.0)
+            ),
+            _ => String::new(),
+        },
         if s.stopped_by_max_steps { " (stopped by --max-steps)" } else { "" },
         s.broken_joints.unwrap_or(0),
         s.injection_pressure.map(|p| format!("{p:.4e}")).unwrap_or_else(|| "–".into()),

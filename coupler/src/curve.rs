@@ -300,6 +300,7 @@ fn drive(
     }
     coupling.max_iterations = coupling.max_iterations.max(MAX_ITERATIONS);
     c.implicit = Implicit::from_scene(&coupling);
+    c.check = crate::window_check::WindowCheck::new(coupling.check_every, coupling.check_tolerance);
     let start = Instant::now();
     let mut sampling = 0.0;
     let mut history = vec![];

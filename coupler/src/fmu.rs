@@ -281,8 +281,10 @@ impl Participant for FmuParticipant {
         if w.iteration == 0 {
             if w.rerun {
                 if let Some(v) = self.refs.keep_broken {
-                    // As the in-process solid: damage is irreversible across re-runs.
-                    self.inst.set_bool(v, &[true]).map_err(|e| self.err(e))?;
+                    // As the in-process solid: damage is irreversible across implicit re-runs.
+                    self.inst
+                        .set_bool(v, &[w.keep_breaks])
+                        .map_err(|e| self.err(e))?;
                 }
                 self.inst.save_state().map_err(|e| self.err(e))?;
                 self.saved = Some(w.index);

@@ -88,9 +88,11 @@ impl Participant for SolidParticipant {
     fn advance(&mut self, w: &Window) -> Result<()> {
         if w.iteration == 0 {
             self.start = w.rerun.then(|| (w.index, self.solver.snapshot()));
-        } else {
+        } else if w.keep_breaks {
             self.solver
                 .restore_keeping_breaks(start_of(&self.start, w)?);
+        } else {
+            self.solver.restore(start_of(&self.start, w)?);
         }
         match self.ramp_from.take() {
             Some(from) => self.solver.advance_ramp(w.steps, &from),

@@ -20,3 +20,4 @@ pub mod scheme;
 pub mod stress_map;
 pub mod tips;
 pub mod verify_report;
+pub mod window_check;

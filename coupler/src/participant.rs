@@ -34,8 +34,13 @@ pub struct Window {
     pub t1: f64,
     pub steps: u64,
     pub dt: f64,
-    /// The window may be re-run (implicit coupling): participants keep its start state.
+    /// The window may be re-run (implicit coupling, the explicit window check): participants
+    /// keep its start state.
     pub rerun: bool,
+    /// A re-run keeps the joints an earlier pass of the window broke (implicit coupling:
+    /// damage is irreversible across iterations); false for the explicit window check, whose
+    /// last pass must reproduce its first bit for bit.
+    pub keep_breaks: bool,
 }
 
 /// The exchanged arrays (DESIGN §7). Edge arrays have `n_edges` entries in network edge order,

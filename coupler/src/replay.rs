@@ -188,6 +188,7 @@ fn replay_window(
         steps: 0,
         dt: 0.0,
         rerun: false,
+        keep_breaks: false,
     };
     match role {
         Role::Solid => {
@@ -258,6 +259,7 @@ fn replay_iteration(
         steps: 0,
         dt: 0.0,
         rerun: true,
+        keep_breaks: true,
     };
     match role {
         Role::Solid => {

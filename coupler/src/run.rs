@@ -82,6 +82,9 @@ pub struct RunSummary {
     /// physical change per window; docs/coupling.md). `None` without a fluid or before 100
     /// windows with pressure.
     pub exchange_change: Option<f64>,
+    /// Explicit coupling: the window checks' record (`None` for implicit runs and runs without
+    /// a fluid; `coupler/src/window_check.rs`).
+    pub window_check: Option<crate::window_check::WindowCheck>,
     pub outputs: Vec<serde_json::Value>,
 }
 
@@ -179,6 +182,7 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
     let mut c = Coupler::new(solid, fluid, coupling.scheme, sync_steps, sizes, kw)?;
     c.implicit = crate::scheme::Implicit::from_scene(coupling);
     c.implicit.record = !opts.no_log;
+    c.check = crate::window_check::WindowCheck::new(coupling.check_every, coupling.check_tolerance);
     if coupling.interpolation == Interpolation::Linear {
         let cannot = std::iter::once(&c.solid)
             .chain(c.fluid.as_ref())
@@ -489,6 +493,8 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
             && c.implicit.acc.kind() == fdem_scene::scene::Acceleration::IqnIls)
             .then_some(c.implicit.acc.resets),
         exchange_change: c.exchange_change_max(),
+        window_check: (!implicit && c.fluid.is_some() && c.check.every > 0)
+            .then(|| c.check.clone()),
         outputs,
     };
     let path = out.join("summary.json");
@@ -504,7 +510,7 @@ fn log_window(l: &mut LogWriter, c: &Coupler, w: &Window) -> Result<()> {
     // Implicit windows: every iteration's outputs and residual, then the accepted one (the
     // last iteration, whose outputs are the exchange's).
     if !log_iterations(l, c, w, true)? {
-        l.event(&event(w, EventKind::Accept, String::new()))?;
+        l.event(&event(w, EventKind::Accept, c.check.note(w.index)))?;
         log_arrays(l, w, &c.ex, fluid)?;
         if c.scheme == CouplingScheme::Implicit && fluid {
             // Window 0 of an implicit log: the first guess of window 1.
@@ -615,6 +621,7 @@ impl Window {
             steps: 0,
             dt: 0.0,
             rerun: false,
+            keep_breaks: false,
         }
     }
 }

@@ -10,7 +10,8 @@
 
 use crate::accelerate::{residual, Accelerator};
 use crate::participant::{Diagnostics, Exchange, Participant, Role, Window};
-use fdem_scene::scene::{Coupling, CouplingScheme, Interpolation};
+use crate::window_check::{Verdict, WindowCheck};
+use fdem_scene::scene::{Coupling, CouplingScheme, Interpolation, CHECK_STRIKES};
 use fdem_scene::{Error, Result};
 use std::time::Instant;
 
@@ -24,6 +25,9 @@ pub struct WallTimes {
     pub exchange_s: f64,
     pub logging_s: f64,
     pub output_s: f64,
+    /// The explicit window checks' extra passes (`window_check.rs`), s.
+    #[serde(default)]
+    pub check_s: f64,
 }
 
 /// The coupled pair and the state of the windows.
@@ -46,6 +50,8 @@ pub struct Coupler {
     monitor: PressureMonitor,
     /// Settings and state of the implicit scheme.
     pub implicit: Implicit,
+    /// Explicit schemes: the window checks (`window_check.rs`).
+    pub check: WindowCheck,
 }
 
 /// What a restarted run needs of the coupler after a window: the exchange, the clock, the wall
@@ -62,6 +68,8 @@ pub struct CouplerState {
     monitor: PressureMonitor,
     acc: Accelerator,
     iterations_total: u64,
+    #[serde(default)]
+    check: WindowCheck,
 }
 
 /// The implicit scheme: iterate a window until the relative pressure residual
@@ -138,6 +146,10 @@ impl Coupler {
             bulk_modulus,
             monitor: PressureMonitor::default(),
             implicit: Implicit::from_scene(&Coupling::default()),
+            check: WindowCheck::new(
+                Coupling::default().check_every,
+                Coupling::default().check_tolerance,
+            ),
         })
     }
 
@@ -167,6 +179,7 @@ impl Coupler {
             steps,
             dt,
             rerun: self.scheme == CouplingScheme::Implicit,
+            keep_breaks: self.scheme == CouplingScheme::Implicit,
         })
     }
 
@@ -212,16 +225,96 @@ impl Coupler {
                 self.wall.exchange_s += t.elapsed().as_secs_f64();
             }
             (CouplingScheme::Implicit, true) => self.advance_implicit(w, &ctx)?,
-            (CouplingScheme::Jacobi, true) => self.jacobi(w, &ctx)?,
-            (_, true) => {
-                self.solid_inputs(&ctx)?;
-                self.staggered(w, &ctx)?;
+            (_, true) if self.check.due(self.steps, self.steps + w.steps) => {
+                let before = self.ex.clone();
+                let first = Window {
+                    rerun: true,
+                    keep_breaks: false,
+                    ..*w
+                };
+                self.explicit_pass(&first, &ctx)?;
+                self.check_window(w, before, &ctx)?;
             }
+            (_, true) => self.explicit_pass(w, &ctx)?,
         }
         self.window = w.index;
         self.time = w.t1;
         self.steps += w.steps;
         self.check(w)
+    }
+
+    /// One window of the explicit scheme (Gauss–Seidel or Jacobi).
+    fn explicit_pass(&mut self, w: &Window, ctx: &dyn Fn(Error, &str) -> Error) -> Result<()> {
+        if self.scheme == CouplingScheme::Jacobi {
+            self.jacobi(w, ctx)
+        } else {
+            self.solid_inputs(ctx)?;
+            self.staggered(w, ctx)
+        }
+    }
+
+    /// The window check after an explicit window's first pass (`window_check.rs`): a re-run
+    /// with the window's end pressure measures its defect, and a third pass from the start
+    /// with the inputs of the first (`before`) gives back the window's results bit for bit.
+    fn check_window(
+        &mut self,
+        w: &Window,
+        before: Exchange,
+        ctx: &dyn Fn(Error, &str) -> Error,
+    ) -> Result<()> {
+        let (wall, t) = (self.wall, Instant::now());
+        let first = self.ex.clone();
+        let again = Window {
+            iteration: 1,
+            rerun: true,
+            keep_breaks: false,
+            ..*w
+        };
+        self.solid_inputs(ctx)?;
+        self.staggered(&again, ctx)?;
+        let verdict = self
+            .check
+            .record(w.index, &first.pressure, &self.ex.pressure);
+        let defect = self.check.last.unwrap_or(0.0);
+        self.ex = before;
+        self.explicit_pass(
+            &Window {
+                iteration: 2,
+                ..again
+            },
+            ctx,
+        )?;
+        self.wall = wall;
+        self.wall.check_s += t.elapsed().as_secs_f64();
+        if let Some(what) = first_difference(&first, &self.ex) {
+            return Err(Error::Other(format!(
+                "window {} (t = {:.6e} … {:.6e} s): the window check's re-run from the window's start did not reproduce its first pass ({what}): a participant does not return to its saved state exactly (e.g. an FMU's fmi3SetFMUState). Cure: coupling.check_every = 0",
+                w.index, w.t0, w.t1
+            )));
+        }
+        if verdict == Verdict::Stop {
+            let mut cures = vec![];
+            if self.sync_steps > 1 {
+                cures.push(format!(
+                    "a smaller coupling.sync_steps (now {})",
+                    self.sync_steps
+                ));
+            }
+            if self.scheme == CouplingScheme::Jacobi {
+                cures.push("coupling.scheme = \"gauss-seidel\" (Jacobi lags both sides)".into());
+            }
+            cures.push("coupling.scheme = \"implicit\"".into());
+            return Err(Error::Other(format!(
+                "window {} (t = {:.6e} … {:.6e} s): the explicit coupling is wrong though bounded: {CHECK_STRIKES} window checks in a row found a defect above coupling.check_tolerance = {} (now {defect:.3}: re-run with its own end pressure, the window's fluid pressure changes by {:.1} %). Cure: {}",
+                w.index,
+                w.t0,
+                w.t1,
+                self.check.tolerance,
+                100.0 * defect,
+                cures.join(", or ")
+            )));
+        }
+        Ok(())
     }
 
     /// Jacobi: both participants advance from the last window's values, on two threads.
@@ -371,6 +464,7 @@ impl Coupler {
             monitor: self.monitor.clone(),
             acc: self.implicit.acc.clone(),
             iterations_total: self.implicit.total,
+            check: self.check.clone(),
         }
     }
 
@@ -400,6 +494,7 @@ impl Coupler {
         self.monitor = s.monitor;
         self.implicit.acc = s.acc;
         self.implicit.total = s.iterations_total;
+        self.check.resume(s.check);
         Ok(())
     }
 
@@ -474,6 +569,25 @@ fn check_role(p: &dyn Participant, role: Role) -> Result<()> {
         )));
     }
     Ok(())
+}
+
+/// The first exchanged value that differs between `a` and `b`, named (`None`: identical).
+fn first_difference(a: &Exchange, b: &Exchange) -> Option<String> {
+    let f64s = [
+        ("aperture_start", &a.aperture_start, &b.aperture_start),
+        ("aperture_end", &a.aperture_end, &b.aperture_end),
+        ("edge_length", &a.edge_length, &b.edge_length),
+        ("pressure", &a.pressure, &b.pressure),
+    ];
+    for (name, x, y) in f64s {
+        if let Some(i) = (0..x.len().max(y.len())).find(|&i| x.get(i) != y.get(i)) {
+            return Some(format!("{name}[{i}]: {:?} then {:?}", x.get(i), y.get(i)));
+        }
+    }
+    let (x, y) = (&a.broken, &b.broken);
+    (0..x.len().max(y.len()))
+        .find(|&i| x.get(i) != y.get(i))
+        .map(|i| format!("broken[{i}]: {:?} then {:?}", x.get(i), y.get(i)))
 }
 
 fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {

@@ -173,7 +173,9 @@ fn implicit_jacobi_and_full_contact_runs_resume_bit_identically() {
         &jacobi,
         std::fs::read_to_string(scene()).unwrap().replacen(
             "scheme = \"gauss-seidel\"",
-            "scheme = \"jacobi\"",
+            // Jacobi at k = 5 is 8.6 % off the k = 1 answer here: the window check would stop it.
+            // It checks, never stopping, so the check's re-runs are under test too.
+            "scheme = \"jacobi\"\ncheck_tolerance = 1e9",
             1,
         ),
     )

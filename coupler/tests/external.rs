@@ -75,6 +75,7 @@ fn window(k: u64, iteration: u32, (t0, t1): (f64, f64), steps: u64, dt: f64) -> 
         steps,
         dt,
         rerun: true,
+        keep_breaks: true,
     }
 }
 
@@ -541,6 +542,7 @@ fn a_hanging_child_times_out_and_is_killed() {
         steps: 1,
         dt: 1e-4,
         rerun: false,
+        keep_breaks: false,
     };
     let e = p.advance(&w).unwrap_err().to_string();
     assert_mentions(&e, &["`advance`", "no answer"]);

@@ -34,6 +34,11 @@ fn implicit(scene: &Path, dir: &Path) -> PathBuf {
 /// What a run gave: `Some(injected volume)` when it finished, `None` when it stopped with a
 /// diagnosis. Asserts the no-garbage rule either way.
 fn run(scene: &Path, out: &Path, extra: &[&str]) -> Option<f64> {
+    run_full(scene, out, extra).0
+}
+
+/// [`run`] and the run's stderr.
+fn run_full(scene: &Path, out: &Path, extra: &[&str]) -> (Option<f64>, String) {
     let mut args = vec![
         "run",
         scene.to_str().unwrap(),
@@ -57,7 +62,7 @@ fn run(scene: &Path, out: &Path, extra: &[&str]) -> Option<f64> {
                     }
                 }
             }
-            summary(out)["injected_volume"].as_f64()
+            (summary(out)["injected_volume"].as_f64(), err.into_owned())
         }
         Some(2) => {
             let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("error:")).collect();
@@ -81,7 +86,7 @@ fn run(scene: &Path, out: &Path, extra: &[&str]) -> Option<f64> {
                 .last()
                 .and_then(|w| w.events.iter().rev().nth(1).cloned());
             assert_eq!(last.map(|e| e.kind), Some(EventKind::Diverged), "{what}");
-            None
+            (None, err.into_owned())
         }
         c => panic!("{what}: exit {c:?}: {err}"),
     }
@@ -177,6 +182,79 @@ fn fixed_path_implicit_within_one_percent_with_held_and_ramped_inputs() {
         let (ok, r) = replay(&ramped.join("coupling.mcap"), who, &[]);
         assert!(ok, "{who} replay of the ramped run: {r:#}");
     }
+}
+
+/// The explicit window check (coupler/src/window_check.rs; docs/coupling.md, "The explicit
+/// window check"). Checked at every window and never stopped, to_boundary (joints breaking up to the boundary, an
+/// implicit fluid) logs the arrays of the unchecked run bit for bit. With the defaults (every
+/// 100 solid steps, tolerance 0.1, three in a row) the check stops the two bounded wrong
+/// staggerings of the hard cases — stiff_fluid at its k = 5 (43 % off the k = 1 answer) and
+/// long_window at k = 1000 (89 % off) — while stiff_fluid's k = 1 run finishes.
+#[test]
+fn window_check_changes_nothing_and_stops_bounded_wrong_staggering() {
+    let dir = tmp("hard-window-check");
+    let scene = hard("to_boundary");
+    let every = |n: &str| {
+        edited_scene(
+            &scene,
+            &dir,
+            &format!("every{n}.toml"),
+            &[(
+                "[coupling]\n",
+                &format!("[coupling]\ncheck_every = {n}\ncheck_tolerance = 1e9\n"),
+            )],
+        )
+    };
+    let (on, off) = (dir.join("on"), dir.join("off"));
+    run(&every("5"), &on, &[]).expect("the checked run finishes");
+    run(&every("0"), &off, &[]).expect("the unchecked run finishes");
+    let checks = &summary(&on)["window_check"];
+    let windows = summary(&on)["windows"].as_u64().unwrap();
+    assert!(
+        checks["count"].as_u64().unwrap() > windows / 2,
+        "{checks} in {windows} windows"
+    );
+    assert!(summary(&off)["window_check"].is_null());
+    let (a, b) = (
+        LogReader::open(&on.join("coupling.mcap"))
+            .unwrap()
+            .windows(),
+        LogReader::open(&off.join("coupling.mcap"))
+            .unwrap()
+            .windows(),
+    );
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(x.fields, y.fields, "window {}", x.index);
+        assert_eq!(x.diagnostics, y.diagnostics, "window {}", x.index);
+    }
+    let noted = a
+        .iter()
+        .filter(|w| {
+            w.events
+                .iter()
+                .any(|e| e.detail.starts_with("window check"))
+        })
+        .count();
+    assert_eq!(noted as u64, checks["count"].as_u64().unwrap());
+
+    for (name, k) in [("stiff_fluid", "5"), ("long_window", "1000")] {
+        let (v, err) = run_full(
+            &hard(name),
+            &dir.join(format!("{name}{k}")),
+            &["--sync-steps", k],
+        );
+        assert!(
+            v.is_none() && err.contains("window checks in a row"),
+            "{name} at k = {k}: {v:?} {err}"
+        );
+    }
+    run(
+        &hard("stiff_fluid"),
+        &dir.join("stiff1"),
+        &["--sync-steps", "1"],
+    )
+    .expect("stiff_fluid at k = 1 finishes");
 }
 
 /// Implicit accuracy is not held on these (only the no-garbage rule): stiff_fluid's implicit

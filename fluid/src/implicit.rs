@@ -176,8 +176,12 @@ impl FluidSolver {
                 w.weight[u] = bulk / self.geom.volume[c as usize];
                 scale = scale.max(self.p[c as usize].abs());
             }
+            // Known pressures only: an unknown's p_new is the last solve's, which after a state
+            // restore belongs to another run of the window (the stop must not depend on it).
             for &c in &self.wet_cells {
-                scale = scale.max(w.p_new[c as usize].abs());
+                if w.unknown_of_cell[c as usize] == KNOWN {
+                    scale = scale.max(w.p_new[c as usize].abs());
+                }
             }
             let target = self.options.solver_tolerance * scale;
             let it = w

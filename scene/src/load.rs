@@ -639,6 +639,7 @@ fn validate(l: &LoadedScene) -> Result<()> {
         return err("coupling.sync_steps", "must be at least 1".into());
     }
     positive("coupling.tolerance", s.coupling.tolerance)?;
+    positive("coupling.check_tolerance", s.coupling.check_tolerance)?;
     let w = s.coupling.relaxation;
     if !(w > 0.0 && w <= 1.0) {
         return err("coupling.relaxation", format!("must be in (0, 1], got {w}"));

@@ -493,7 +493,21 @@ pub struct Coupling {
     /// How the solid sees the pressure across an implicit window.
     #[serde(default)]
     pub interpolation: Interpolation,
+    /// Explicit schemes: solid steps between window checks (0 = none; the window completing
+    /// each multiple is checked). A checked window is re-run once with its own end pressure,
+    /// and the relative change of the fluid's answer — the residual an implicit iteration
+    /// would start from — is its defect; the window is then run again as it first ran, so a
+    /// check never changes the results.
+    #[serde(default = "default_check_every")]
+    pub check_every: u64,
+    /// The defect above which a check counts against the run; [`CHECK_STRIKES`] such checks in
+    /// a row stop it (the staggering is bounded but wrong).
+    #[serde(default = "default_check_tolerance")]
+    pub check_tolerance: f64,
 }
+
+/// Consecutive window checks above `coupling.check_tolerance` that stop an explicit run.
+pub const CHECK_STRIKES: u32 = 3;
 
 /// The pressure the solid sees inside a sync window (DESIGN §7).
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
@@ -527,6 +541,13 @@ fn default_reuse() -> usize {
     4
 }
 
+fn default_check_every() -> u64 {
+    100
+}
+fn default_check_tolerance() -> f64 {
+    0.1
+}
+
 fn default_sync() -> u64 {
     10
 }
@@ -548,6 +569,8 @@ impl Default for Coupling {
             relaxation: default_relaxation(),
             reuse: default_reuse(),
             interpolation: Interpolation::default(),
+            check_every: default_check_every(),
+            check_tolerance: default_check_tolerance(),
         }
     }
 }

@@ -1,0 +1,164 @@
+//! The explicit window check: a bounded but wrong explicit staggering, caught as it runs.
+//!
+//! An explicit window hands the solid the pressure of the last window, p_{w−1}, and ends with
+//! the fluid's answer p_w to the solid's apertures. Every `coupling.check_every` windows the
+//! coupler re-runs the window once with p_w — the first iteration an implicit scheme would
+//! take — and the relative change of the fluid's answer, d = |p′_w − p_w|₂ / max(|p′_w|₂,
+//! |p_w|₂), is the window's **defect**: how far its exchanged pressure is from being consistent
+//! with the solid's motion over the window. A staggering that rings or lags (a stiff fluid, a
+//! window longer than the fluid's time scale) keeps a defect of order one over many windows; a
+//! right one has a defect that shrinks with the window and jumps only for a few windows at a
+//! transient (a step of the well pressure, a burst of breaking joints). So the check falls on
+//! the window that completes every `coupling.check_every` solid steps (every window when the
+//! window is longer), and [`CHECK_STRIKES`] checks in a row above `coupling.check_tolerance`
+//! stop the run: a defect that lasted that many solid steps is not a transient. The defaults
+//! (100 steps, 0.1) were set from the hard cases (docs/coupling.md, "The explicit window check"). The window is then run a
+//! third time from its start exactly as it first ran (nothing the check broke is kept), so a
+//! checked run gives the results of an unchecked one bit for bit (`scheme.rs`).
+
+use fdem_scene::scene::CHECK_STRIKES;
+
+/// Settings and record of the window checks of a run.
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
+pub struct WindowCheck {
+    /// Solid steps between checks (0 = none).
+    pub every: u64,
+    pub tolerance: f64,
+    /// Checks above the tolerance in a row, ending with the last one.
+    pub strikes: u32,
+    /// Checks made (skipped ones, at a pressure near zero, not counted).
+    pub count: u64,
+    /// Largest defect seen, and the window of it.
+    pub max: Option<(f64, u64)>,
+    /// Defect of the last check, and its window.
+    pub last: Option<f64>,
+    pub last_at: Option<u64>,
+    /// Largest |p_w|₂ of a checked window so far, Pa (the scale of the near-zero skip).
+    p_norm_max: f64,
+}
+
+/// What a check concluded.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Verdict {
+    /// The defect was not measured (the pressure is near zero: a filling network).
+    Skipped,
+    Within,
+    /// Above the tolerance, but fewer than [`CHECK_STRIKES`] in a row.
+    Strike,
+    /// [`CHECK_STRIKES`] in a row: the run must stop.
+    Stop,
+}
+
+impl WindowCheck {
+    pub fn new(every: u64, tolerance: f64) -> WindowCheck {
+        WindowCheck {
+            every,
+            tolerance,
+            ..WindowCheck::default()
+        }
+    }
+
+    /// The log's note for window `index`: its defect if it was checked.
+    pub fn note(&self, index: u64) -> String {
+        match (self.last_at, self.last) {
+            (Some(at), Some(d)) if at == index => format!(
+                "window check: defect {d:.4e} ({} of {CHECK_STRIKES} in a row above {})",
+                self.strikes, self.tolerance
+            ),
+            _ => String::new(),
+        }
+    }
+
+    /// Continues the record of a restarted run (the settings stay this run's).
+    pub fn resume(&mut self, saved: WindowCheck) {
+        *self = WindowCheck {
+            every: self.every,
+            tolerance: self.tolerance,
+            ..saved
+        };
+    }
+
+    /// Whether the window from solid step `from` to step `to` is checked: it completes a
+    /// multiple of `every` steps.
+    pub fn due(&self, from: u64, to: u64) -> bool {
+        self.every > 0 && to / self.every > from / self.every
+    }
+
+    /// Records the defect between the pressure the window ended with, `p`, and the fluid's
+    /// answer `p_check` after the re-run with it.
+    pub fn record(&mut self, index: u64, p: &[f64], p_check: &[f64]) -> Verdict {
+        let (mut d2, mut a2, mut b2) = (0.0f64, 0.0f64, 0.0f64);
+        for (a, b) in p.iter().zip(p_check) {
+            d2 += (a - b) * (a - b);
+            a2 += a * a;
+            b2 += b * b;
+        }
+        let norm = a2.sqrt().max(b2.sqrt());
+        self.p_norm_max = self.p_norm_max.max(norm);
+        // A network filling from a pressure near zero gives ratios near 1 (as the monitor's
+        // exchange change skips them).
+        if norm == 0.0 || norm < 0.01 * self.p_norm_max {
+            return Verdict::Skipped;
+        }
+        let d = d2.sqrt() / norm;
+        self.count += 1;
+        self.last = Some(d);
+        self.last_at = Some(index);
+        if self.max.is_none_or(|(m, _)| d > m) {
+            self.max = Some((d, index));
+        }
+        if d > self.tolerance {
+            self.strikes += 1;
+            if self.strikes >= CHECK_STRIKES {
+                Verdict::Stop
+            } else {
+                Verdict::Strike
+            }
+        } else {
+            self.strikes = 0;
+            Verdict::Within
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Verdict, WindowCheck};
+
+    #[test]
+    fn checks_fall_on_the_window_that_completes_every_nth_step() {
+        let c = WindowCheck::new(100, 0.1);
+        // Windows of 5 steps: windows 20, 40, 60 (index w spans steps 5(w − 1) … 5w).
+        let due: Vec<u64> = (1..=60).filter(|&w| c.due(5 * (w - 1), 5 * w)).collect();
+        assert_eq!(due, vec![20, 40, 60]);
+        // Windows longer than the spacing: every one.
+        assert!((1..10).all(|w| c.due(1000 * (w - 1), 1000 * w)));
+        assert!(!(1..60).any(|w| WindowCheck::new(0, 0.1).due(w - 1, w)));
+    }
+
+    #[test]
+    fn three_defects_in_a_row_stop_and_one_within_resets_the_count() {
+        let mut c = WindowCheck::new(1, 0.1);
+        let p = [1.0e6, 2.0e6];
+        let off = [1.3e6, 2.6e6]; // defect 0.3 / 1.3 = 0.23
+        let near = [1.01e6, 2.02e6];
+        assert_eq!(c.record(1, &p, &off), Verdict::Strike);
+        assert_eq!(c.record(2, &p, &off), Verdict::Strike);
+        assert_eq!(c.record(3, &p, &near), Verdict::Within);
+        assert_eq!(c.record(4, &p, &off), Verdict::Strike);
+        assert_eq!(c.record(5, &p, &off), Verdict::Strike);
+        assert_eq!(c.record(6, &p, &off), Verdict::Stop);
+        let (m, at) = c.max.unwrap();
+        assert!((m - 0.3 / 1.3).abs() < 1e-12 && at == 1, "{m} at {at}");
+        assert_eq!(c.count, 6);
+    }
+
+    #[test]
+    fn a_pressure_near_zero_is_not_checked() {
+        let mut c = WindowCheck::new(1, 0.1);
+        assert_eq!(c.record(1, &[0.0, 0.0], &[0.0, 0.0]), Verdict::Skipped);
+        assert_eq!(c.record(2, &[1e6, 1e6], &[1e6, 1e6]), Verdict::Within);
+        assert_eq!(c.record(3, &[1.0, 0.0], &[0.0, 1.0]), Verdict::Skipped);
+        assert_eq!(c.count, 1);
+    }
+}
