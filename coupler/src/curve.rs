@@ -41,7 +41,7 @@
 
 use crate::inprocess::{FluidParticipant, SolidParticipant};
 use crate::kgd::{self, Problem};
-use crate::scheme::{Coupler, Implicit};
+use crate::scheme::Coupler;
 use fdem_plot::{save_png, Plot, Series, Style};
 use fdem_scene::report::{CaseOptions, Report, Row};
 use fdem_scene::scene::{Acceleration, CouplingScheme};
@@ -299,8 +299,7 @@ fn drive(
         coupling.acceleration = a;
     }
     coupling.max_iterations = coupling.max_iterations.max(MAX_ITERATIONS);
-    c.implicit = Implicit::from_scene(&coupling);
-    c.check = crate::window_check::WindowCheck::new(coupling.check_every, coupling.check_tolerance);
+    c.configure(&coupling);
     let start = Instant::now();
     let mut sampling = 0.0;
     let mut history = vec![];

@@ -232,6 +232,10 @@ impl FmuParticipant {
 }
 
 impl Participant for FmuParticipant {
+    fn can_rerun(&self) -> bool {
+        self.inst.fmu().description.can_get_and_set_fmu_state
+    }
+
     fn role(&self) -> Role {
         self.role
     }

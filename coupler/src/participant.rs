@@ -115,6 +115,11 @@ pub trait Participant: Send {
     }
     /// Reads this participant's inputs from `ex`.
     fn set_inputs(&mut self, ex: &Exchange) -> Result<()>;
+    /// Whether a window can be re-run from its start (`Window::rerun`): implicit coupling and
+    /// the explicit window check need it (an FMU without fmi3GetFMUState cannot).
+    fn can_rerun(&self) -> bool {
+        true
+    }
     /// Whether [`Participant::set_inputs_start`] is supported.
     fn interpolates_inputs(&self) -> bool {
         false

@@ -180,9 +180,24 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
     let kw = scene.fluid.as_ref().map(|f| f.bulk_modulus).unwrap_or(0.0);
     let sizes = (model.network.n_edges(), model.network.n_nodes());
     let mut c = Coupler::new(solid, fluid, coupling.scheme, sync_steps, sizes, kw)?;
-    c.implicit = crate::scheme::Implicit::from_scene(coupling);
+    c.configure(coupling);
     c.implicit.record = !opts.no_log;
-    c.check = crate::window_check::WindowCheck::new(coupling.check_every, coupling.check_tolerance);
+    let cannot = std::iter::once(&c.solid)
+        .chain(c.fluid.as_ref())
+        .find(|p| !p.can_rerun());
+    if let (Some(p), true) = (
+        cannot,
+        c.check.every > 0 && coupling.scheme != CouplingScheme::Implicit,
+    ) {
+        // The run is what it was before the check existed; the summary says it was unchecked.
+        if !opts.quiet {
+            eprintln!(
+                "warning: no explicit window checks: {} cannot re-run a window (no fmi3GetFMUState)",
+                p.label()
+            );
+        }
+        c.check.every = 0;
+    }
     if coupling.interpolation == Interpolation::Linear {
         let cannot = std::iter::once(&c.solid)
             .chain(c.fluid.as_ref())

@@ -153,6 +153,12 @@ impl Coupler {
         })
     }
 
+    /// Takes the scene's settings of the implicit scheme and of the explicit window check.
+    pub fn configure(&mut self, coupling: &Coupling) {
+        self.implicit = Implicit::from_scene(coupling);
+        self.check = WindowCheck::new(coupling.check_every, coupling.check_tolerance);
+    }
+
     /// The window that would come next with at most `max_steps` solid steps (the last window
     /// of a run may be shorter than k). Asks the solid for its step.
     pub fn next_window(&mut self, max_steps: u64) -> Result<Window> {
@@ -270,11 +276,13 @@ impl Coupler {
             keep_breaks: false,
             ..*w
         };
-        self.solid_inputs(ctx)?;
-        self.staggered(&again, ctx)?;
-        let verdict = self
-            .check
-            .record(w.index, &first.pressure, &self.ex.pressure);
+        // A re-run that fails (the solid diverging under p_w, the fluid refusing the apertures)
+        // is a strike, not the end of a run that may be right.
+        let rerun = self
+            .solid_inputs(ctx)
+            .and_then(|()| self.staggered(&again, ctx));
+        let answer = rerun.is_ok().then_some(self.ex.pressure.as_slice());
+        let verdict = self.check.record(w.index, &first.pressure, answer);
         let defect = self.check.last.unwrap_or(0.0);
         self.ex = before;
         self.explicit_pass(
@@ -288,7 +296,7 @@ impl Coupler {
         self.wall.check_s += t.elapsed().as_secs_f64();
         if let Some(what) = first_difference(&first, &self.ex) {
             return Err(Error::Other(format!(
-                "window {} (t = {:.6e} … {:.6e} s): the window check's re-run from the window's start did not reproduce its first pass ({what}): a participant does not return to its saved state exactly (e.g. an FMU's fmi3SetFMUState). Cure: coupling.check_every = 0",
+                "window {} (t = {:.6e} … {:.6e} s): the window check's re-run from the window's start did not reproduce its first pass ({what}): a participant does not return to its saved state exactly (an FMU's fmi3SetFMUState, an external participant's repeat of a window). Cure: coupling.check_every = 0",
                 w.index, w.t0, w.t1
             )));
         }
@@ -304,13 +312,19 @@ impl Coupler {
                 cures.push("coupling.scheme = \"gauss-seidel\" (Jacobi lags both sides)".into());
             }
             cures.push("coupling.scheme = \"implicit\"".into());
+            let now = match &rerun {
+                Ok(()) => format!(
+                    "now {defect:.3}: re-run with its own end pressure, the window's fluid pressure changes by {:.1} %",
+                    100.0 * defect
+                ),
+                Err(e) => format!("now the re-run with its own end pressure failed: {e}"),
+            };
             return Err(Error::Other(format!(
-                "window {} (t = {:.6e} … {:.6e} s): the explicit coupling is wrong though bounded: {CHECK_STRIKES} window checks in a row found a defect above coupling.check_tolerance = {} (now {defect:.3}: re-run with its own end pressure, the window's fluid pressure changes by {:.1} %). Cure: {}",
+                "window {} (t = {:.6e} … {:.6e} s): the explicit coupling is wrong though bounded: {CHECK_STRIKES} window checks in a row found a defect above coupling.check_tolerance = {} ({now}). Cure: {} (coupling.check_every = 0 runs on unchecked)",
                 w.index,
                 w.t0,
                 w.t1,
                 self.check.tolerance,
-                100.0 * defect,
                 cures.join(", or ")
             )));
         }
@@ -403,6 +417,7 @@ impl Coupler {
             let wi = Window {
                 iteration: it,
                 rerun: true,
+                keep_breaks: true,
                 ..*w
             };
             self.ex.pressure.clone_from(&p_in);

@@ -18,6 +18,10 @@
 
 use fdem_scene::scene::CHECK_STRIKES;
 
+/// The defect of a re-run that failed or answered non-finite pressures: 2, the largest that
+/// two finite answers can differ by in this measure (|p − q| ≤ |p| + |q| ≤ 2 max(|p|, |q|)).
+pub const FAILED: f64 = 2.0;
+
 /// Settings and record of the window checks of a run.
 #[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct WindowCheck {
@@ -85,22 +89,32 @@ impl WindowCheck {
     }
 
     /// Records the defect between the pressure the window ended with, `p`, and the fluid's
-    /// answer `p_check` after the re-run with it.
-    pub fn record(&mut self, index: u64, p: &[f64], p_check: &[f64]) -> Verdict {
-        let (mut d2, mut a2, mut b2) = (0.0f64, 0.0f64, 0.0f64);
-        for (a, b) in p.iter().zip(p_check) {
-            d2 += (a - b) * (a - b);
-            a2 += a * a;
-            b2 += b * b;
-        }
-        let norm = a2.sqrt().max(b2.sqrt());
-        self.p_norm_max = self.p_norm_max.max(norm);
+    /// answer `p_check` after the re-run with it (`None`: the re-run failed, a strike).
+    pub fn record(&mut self, index: u64, p: &[f64], p_check: Option<&[f64]>) -> Verdict {
+        let a = p.iter().map(|v| v * v).sum::<f64>().sqrt();
+        // The scale of the skip is the run's own pressure: a wild re-run must not raise it.
+        self.p_norm_max = self.p_norm_max.max(a);
         // A network filling from a pressure near zero gives ratios near 1 (as the monitor's
-        // exchange change skips them).
-        if norm == 0.0 || norm < 0.01 * self.p_norm_max {
+        // exchange change skips them). Skipped checks leave the count of strikes as it is.
+        if a == 0.0 || a < 0.01 * self.p_norm_max {
             return Verdict::Skipped;
         }
-        let d = d2.sqrt() / norm;
+        let d = match p_check {
+            Some(q) => {
+                let (mut d2, mut b2) = (0.0f64, 0.0f64);
+                for (x, y) in p.iter().zip(q) {
+                    d2 += (x - y) * (x - y);
+                    b2 += y * y;
+                }
+                let d = d2.sqrt() / a.max(b2.sqrt());
+                if d.is_finite() {
+                    d
+                } else {
+                    FAILED
+                }
+            }
+            None => FAILED,
+        };
         self.count += 1;
         self.last = Some(d);
         self.last_at = Some(index);
@@ -142,23 +156,32 @@ mod tests {
         let p = [1.0e6, 2.0e6];
         let off = [1.3e6, 2.6e6]; // defect 0.3 / 1.3 = 0.23
         let near = [1.01e6, 2.02e6];
-        assert_eq!(c.record(1, &p, &off), Verdict::Strike);
-        assert_eq!(c.record(2, &p, &off), Verdict::Strike);
-        assert_eq!(c.record(3, &p, &near), Verdict::Within);
-        assert_eq!(c.record(4, &p, &off), Verdict::Strike);
-        assert_eq!(c.record(5, &p, &off), Verdict::Strike);
-        assert_eq!(c.record(6, &p, &off), Verdict::Stop);
+        let nan = [f64::NAN, 2.0e6];
+        assert_eq!(c.record(1, &p, Some(&off)), Verdict::Strike);
+        assert_eq!(c.record(2, &p, Some(&off)), Verdict::Strike);
+        assert_eq!(c.record(3, &p, Some(&near)), Verdict::Within);
+        assert_eq!(c.record(4, &p, Some(&off)), Verdict::Strike);
+        assert_eq!(c.record(5, &p, Some(&nan)), Verdict::Strike);
+        assert_eq!(c.record(6, &p, None), Verdict::Stop);
         let (m, at) = c.max.unwrap();
-        assert!((m - 0.3 / 1.3).abs() < 1e-12 && at == 1, "{m} at {at}");
+        assert!(m == super::FAILED && at == 5, "{m} at {at}");
         assert_eq!(c.count, 6);
     }
 
     #[test]
     fn a_pressure_near_zero_is_not_checked() {
         let mut c = WindowCheck::new(1, 0.1);
-        assert_eq!(c.record(1, &[0.0, 0.0], &[0.0, 0.0]), Verdict::Skipped);
-        assert_eq!(c.record(2, &[1e6, 1e6], &[1e6, 1e6]), Verdict::Within);
-        assert_eq!(c.record(3, &[1.0, 0.0], &[0.0, 1.0]), Verdict::Skipped);
-        assert_eq!(c.count, 1);
+        assert_eq!(
+            c.record(1, &[0.0, 0.0], Some(&[0.0, 0.0])),
+            Verdict::Skipped
+        );
+        // A wild re-run does not raise the scale of the skip.
+        assert_eq!(c.record(2, &[1e6, 1e6], Some(&[1e9, 1e9])), Verdict::Strike);
+        assert_eq!(c.record(3, &[1e5, 1e5], Some(&[1e5, 1e5])), Verdict::Within);
+        assert_eq!(
+            c.record(4, &[1.0, 0.0], Some(&[0.0, 1.0])),
+            Verdict::Skipped
+        );
+        assert_eq!(c.count, 2);
     }
 }

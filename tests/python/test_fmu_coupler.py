@@ -75,3 +75,32 @@ def test_wrong_fmus_are_refused_with_one_clear_error(fdem, small_fmus, tmp_path)
     fdem("fmu", ROOT / "scenes" / "flow1d.toml", "--out", other)
     proc = fdem("run", SCENE, "--out", tmp_path / "y", "--quiet", "--fluid-fmu", other / "fluid.fmu", check=False)
     assert proc.returncode == 2 and "n_edges" in proc.stderr, proc.stderr
+
+
+def test_an_fmu_without_state_runs_explicit_coupling_unchecked(fdem, small_fmus, tmp_path):
+    """The explicit window check re-runs windows from a saved state; with an FMU whose
+    modelDescription says canGetAndSetFMUState="false" the run goes on without checks (one
+    warning, no `window_check` in the summary) and gives the checked in-process run's log."""
+    import zipfile
+
+    src = small_fmus / "fluid.fmu"
+    stateless = tmp_path / "fluid_stateless.fmu"
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(stateless, "w", zipfile.ZIP_DEFLATED) as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                text = data.decode()
+                assert 'canGetAndSetFMUState="true"' in text
+                data = text.replace('canGetAndSetFMUState="true"', 'canGetAndSetFMUState="false"').encode()
+            zout.writestr(item, data)
+    scene = scene_with_scheme(tmp_path, "gauss-seidel")
+    common = [scene, "--max-steps", 600, "--no-timing"]
+    fdem("run", *common, "--quiet", "--out", tmp_path / "lib")
+    proc = fdem("run", *common, "--out", tmp_path / "fmu", "--fluid-fmu", stateless)
+    assert "no explicit window checks" in proc.stderr, proc.stderr
+    sa = json.loads((tmp_path / "lib" / "summary.json").read_text())
+    sb = json.loads((tmp_path / "fmu" / "summary.json").read_text())
+    assert sa["window_check"]["count"] > 0 and sb["window_check"] is None
+    for k in ("windows", "steps", "time", "broken_joints", "injection_pressure", "injected_volume"):
+        assert sa[k] == sb[k], k
+    assert sa["injected_volume"] == sb["injected_volume"] and sa["broken_joints"] == sb["broken_joints"]

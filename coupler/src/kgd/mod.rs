@@ -28,7 +28,7 @@ pub mod closed_form;
 
 use crate::inprocess::{FluidParticipant, SolidParticipant};
 use crate::participant::Exchange;
-use crate::scheme::{Coupler, Implicit};
+use crate::scheme::Coupler;
 use closed_form::{cohesive_zone, rayleigh_speed, Fracture, Groups};
 use fdem_scene::network::EdgeKind;
 use fdem_scene::report::{Case, CaseOptions, Report, Row};
@@ -247,7 +247,7 @@ pub fn run(opts: &CaseOptions, regime: Regime, h: f64, times: &[f64]) -> Result<
         sizes,
         problem.bulk_modulus,
     )?;
-    c.implicit = Implicit::from_scene(&s.coupling);
+    c.configure(&s.coupling);
     let mut out = vec![];
     for &t in times {
         while c.time < t {
