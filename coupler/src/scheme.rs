@@ -11,7 +11,7 @@
 use crate::accelerate::{residual, Accelerator};
 use crate::participant::{Diagnostics, Exchange, Participant, Role, Window};
 use crate::window_check::{Verdict, WindowCheck};
-use fdem_scene::scene::{Coupling, CouplingScheme, Interpolation, CHECK_STRIKES};
+use fdem_scene::scene::{Coupling, CouplingScheme, Interpolation};
 use fdem_scene::{Error, Result};
 use std::time::Instant;
 
@@ -282,7 +282,7 @@ impl Coupler {
             .solid_inputs(ctx)
             .and_then(|()| self.staggered(&again, ctx));
         let answer = rerun.is_ok().then_some(self.ex.pressure.as_slice());
-        let verdict = self.check.record(w.index, &first.pressure, answer);
+        let verdict = self.check.record(w.index, w.steps, &first.pressure, answer);
         let defect = self.check.last.unwrap_or(0.0);
         self.ex = before;
         self.explicit_pass(
@@ -320,10 +320,12 @@ impl Coupler {
                 Err(e) => format!("now the re-run with its own end pressure failed: {e}"),
             };
             return Err(Error::Other(format!(
-                "window {} (t = {:.6e} … {:.6e} s): the explicit coupling is wrong though bounded: {CHECK_STRIKES} window checks in a row found a defect above coupling.check_tolerance = {} ({now}). Cure: {} (coupling.check_every = 0 runs on unchecked)",
+                "window {} (t = {:.6e} … {:.6e} s): the explicit coupling is wrong though bounded: {} window checks in a row, over {} solid steps, found a defect above coupling.check_tolerance = {} ({now}). Cure: {} (coupling.check_every = 0 runs on unchecked)",
                 w.index,
                 w.t0,
                 w.t1,
+                self.check.strikes,
+                self.check.strike_steps,
                 self.check.tolerance,
                 cures.join(", or ")
             )));

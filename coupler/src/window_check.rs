@@ -10,11 +10,13 @@
 //! right one has a defect that shrinks with the window and jumps only for a few windows at a
 //! transient (a step of the well pressure, a burst of breaking joints). So the check falls on
 //! the window that completes every `coupling.check_every` solid steps (every window when the
-//! window is longer), and [`CHECK_STRIKES`] checks in a row above `coupling.check_tolerance`
-//! stop the run: a defect that lasted that many solid steps is not a transient. The defaults
-//! (100 steps, 0.1) were set from the hard cases (docs/coupling.md, "The explicit window check"). The window is then run a
-//! third time from its start exactly as it first ran (nothing the check broke is kept), so a
-//! checked run gives the results of an unchecked one bit for bit (`scheme.rs`).
+//! window is longer), and checks in a row above `coupling.check_tolerance` that cover
+//! [`CHECK_STRIKES`] × `check_every` solid steps stop the run (three checks, or fewer when each
+//! window is longer than `check_every`): a defect that lasted that long is not a transient. The
+//! defaults (100 steps, 0.1) were set from the hard cases (docs/coupling.md, "The explicit
+//! window check"). The window is then run a third time from its start exactly as it first ran
+//! (nothing the check broke is kept), so a checked run gives the results of an unchecked one
+//! bit for bit (`scheme.rs`).
 
 use fdem_scene::scene::CHECK_STRIKES;
 
@@ -28,8 +30,11 @@ pub struct WindowCheck {
     /// Solid steps between checks (0 = none).
     pub every: u64,
     pub tolerance: f64,
-    /// Checks above the tolerance in a row, ending with the last one.
+    /// Checks above the tolerance in a row, ending with the last one, and the solid steps they
+    /// cover (each at least `every`).
     pub strikes: u32,
+    #[serde(default)]
+    pub strike_steps: u64,
     /// Checks made (skipped ones, at a pressure near zero, not counted).
     pub count: u64,
     /// Largest defect seen, and the window of it.
@@ -66,8 +71,11 @@ impl WindowCheck {
     pub fn note(&self, index: u64) -> String {
         match (self.last_at, self.last) {
             (Some(at), Some(d)) if at == index => format!(
-                "window check: defect {d:.4e} ({} of {CHECK_STRIKES} in a row above {})",
-                self.strikes, self.tolerance
+                "window check: defect {d:.4e} ({} in a row above {}, over {} of the {} solid steps that stop the run)",
+                self.strikes,
+                self.tolerance,
+                self.strike_steps,
+                u64::from(CHECK_STRIKES) * self.every
             ),
             _ => String::new(),
         }
@@ -88,9 +96,16 @@ impl WindowCheck {
         self.every > 0 && to / self.every > from / self.every
     }
 
-    /// Records the defect between the pressure the window ended with, `p`, and the fluid's
-    /// answer `p_check` after the re-run with it (`None`: the re-run failed, a strike).
-    pub fn record(&mut self, index: u64, p: &[f64], p_check: Option<&[f64]>) -> Verdict {
+    /// Records the defect of window `index` of `steps` solid steps between the pressure it
+    /// ended with, `p`, and the fluid's answer `p_check` after the re-run with it (`None`: the
+    /// re-run failed, a strike).
+    pub fn record(
+        &mut self,
+        index: u64,
+        steps: u64,
+        p: &[f64],
+        p_check: Option<&[f64]>,
+    ) -> Verdict {
         let a = p.iter().map(|v| v * v).sum::<f64>().sqrt();
         // The scale of the skip is the run's own pressure: a wild re-run must not raise it.
         self.p_norm_max = self.p_norm_max.max(a);
@@ -123,13 +138,15 @@ impl WindowCheck {
         }
         if d > self.tolerance {
             self.strikes += 1;
-            if self.strikes >= CHECK_STRIKES {
+            self.strike_steps += steps.max(self.every);
+            if self.strike_steps >= u64::from(CHECK_STRIKES) * self.every {
                 Verdict::Stop
             } else {
                 Verdict::Strike
             }
         } else {
             self.strikes = 0;
+            self.strike_steps = 0;
             Verdict::Within
         }
     }
@@ -157,29 +174,52 @@ mod tests {
         let off = [1.3e6, 2.6e6]; // defect 0.3 / 1.3 = 0.23
         let near = [1.01e6, 2.02e6];
         let nan = [f64::NAN, 2.0e6];
-        assert_eq!(c.record(1, &p, Some(&off)), Verdict::Strike);
-        assert_eq!(c.record(2, &p, Some(&off)), Verdict::Strike);
-        assert_eq!(c.record(3, &p, Some(&near)), Verdict::Within);
-        assert_eq!(c.record(4, &p, Some(&off)), Verdict::Strike);
-        assert_eq!(c.record(5, &p, Some(&nan)), Verdict::Strike);
-        assert_eq!(c.record(6, &p, None), Verdict::Stop);
+        assert_eq!(c.record(1, 1, &p, Some(&off)), Verdict::Strike);
+        assert_eq!(c.record(2, 1, &p, Some(&off)), Verdict::Strike);
+        assert_eq!(c.record(3, 1, &p, Some(&near)), Verdict::Within);
+        assert_eq!(c.record(4, 1, &p, Some(&off)), Verdict::Strike);
+        assert_eq!(c.record(5, 1, &p, Some(&nan)), Verdict::Strike);
+        assert_eq!(c.record(6, 1, &p, None), Verdict::Stop);
         let (m, at) = c.max.unwrap();
         assert!(m == super::FAILED && at == 5, "{m} at {at}");
         assert_eq!(c.count, 6);
     }
 
     #[test]
+    fn windows_longer_than_the_spacing_stop_sooner() {
+        // Three checks cover 300 solid steps at every = 100: windows of 150 steps need two,
+        // windows of 300 steps one.
+        let (p, off) = ([1.0e6], [2.0e6]);
+        let mut c = WindowCheck::new(100, 0.1);
+        assert_eq!(c.record(1, 150, &p, Some(&off)), Verdict::Strike);
+        assert_eq!(c.record(2, 150, &p, Some(&off)), Verdict::Stop);
+        let mut c = WindowCheck::new(100, 0.1);
+        assert_eq!(c.record(1, 300, &p, Some(&off)), Verdict::Stop);
+        let mut c = WindowCheck::new(100, 0.1);
+        for w in 1..3 {
+            assert_eq!(c.record(w, 5, &p, Some(&off)), Verdict::Strike);
+        }
+        assert_eq!(c.record(3, 5, &p, Some(&off)), Verdict::Stop);
+    }
+
+    #[test]
     fn a_pressure_near_zero_is_not_checked() {
         let mut c = WindowCheck::new(1, 0.1);
         assert_eq!(
-            c.record(1, &[0.0, 0.0], Some(&[0.0, 0.0])),
+            c.record(1, 1, &[0.0, 0.0], Some(&[0.0, 0.0])),
             Verdict::Skipped
         );
         // A wild re-run does not raise the scale of the skip.
-        assert_eq!(c.record(2, &[1e6, 1e6], Some(&[1e9, 1e9])), Verdict::Strike);
-        assert_eq!(c.record(3, &[1e5, 1e5], Some(&[1e5, 1e5])), Verdict::Within);
         assert_eq!(
-            c.record(4, &[1.0, 0.0], Some(&[0.0, 1.0])),
+            c.record(2, 1, &[1e6, 1e6], Some(&[1e9, 1e9])),
+            Verdict::Strike
+        );
+        assert_eq!(
+            c.record(3, 1, &[1e5, 1e5], Some(&[1e5, 1e5])),
+            Verdict::Within
+        );
+        assert_eq!(
+            c.record(4, 1, &[1.0, 0.0], Some(&[0.0, 1.0])),
             Verdict::Skipped
         );
         assert_eq!(c.count, 2);
