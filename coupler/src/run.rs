@@ -182,27 +182,21 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
     let mut c = Coupler::new(solid, fluid, coupling.scheme, sync_steps, sizes, kw)?;
     c.configure(coupling);
     c.implicit.record = !opts.no_log;
-    let cannot = std::iter::once(&c.solid)
-        .chain(c.fluid.as_ref())
-        .find(|p| !p.can_rerun());
-    if let (Some(p), true) = (
-        cannot,
-        c.check.every > 0 && coupling.scheme != CouplingScheme::Implicit,
-    ) {
-        // The run is what it was before the check existed; the summary says it was unchecked.
-        if !opts.quiet {
-            eprintln!(
-                "warning: no explicit window checks: {} cannot re-run a window (no fmi3GetFMUState)",
-                p.label()
-            );
+    let checked = c.check.every > 0 && coupling.scheme != CouplingScheme::Implicit;
+    if let Some(label) = c.lacking(|p| p.can_rerun()).map(|p| p.label()) {
+        if checked {
+            // The run is what it was before the check existed; the summary says it was
+            // unchecked.
+            if !opts.quiet {
+                eprintln!(
+                    "warning: no explicit window checks: {label} cannot re-run a window (no fmi3GetFMUState)"
+                );
+            }
+            c.check.every = 0;
         }
-        c.check.every = 0;
     }
     if coupling.interpolation == Interpolation::Linear {
-        let cannot = std::iter::once(&c.solid)
-            .chain(c.fluid.as_ref())
-            .find(|p| !p.interpolates_inputs());
-        if let Some(p) = cannot {
+        if let Some(p) = c.lacking(|p| p.interpolates_inputs()) {
             return Err(model.scene.error(
                 "coupling.interpolation",
                 format!(

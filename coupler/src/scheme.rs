@@ -146,17 +146,22 @@ impl Coupler {
             bulk_modulus,
             monitor: PressureMonitor::default(),
             implicit: Implicit::from_scene(&Coupling::default()),
-            check: WindowCheck::new(
-                Coupling::default().check_every,
-                Coupling::default().check_tolerance,
-            ),
+            check: WindowCheck::from_scene(&Coupling::default()),
         })
     }
 
     /// Takes the scene's settings of the implicit scheme and of the explicit window check.
     pub fn configure(&mut self, coupling: &Coupling) {
         self.implicit = Implicit::from_scene(coupling);
-        self.check = WindowCheck::new(coupling.check_every, coupling.check_tolerance);
+        self.check = WindowCheck::from_scene(coupling);
+    }
+
+    /// The first participant (the solid, then the fluid) without the capability `can`.
+    pub fn lacking(&self, can: impl Fn(&dyn Participant) -> bool) -> Option<&dyn Participant> {
+        std::iter::once(&self.solid)
+            .chain(self.fluid.as_ref())
+            .map(|p| p.as_ref())
+            .find(|&p| !can(p))
     }
 
     /// The window that would come next with at most `max_steps` solid steps (the last window
@@ -239,7 +244,7 @@ impl Coupler {
                     ..*w
                 };
                 self.explicit_pass(&first, &ctx)?;
-                self.check_window(w, before, &ctx)?;
+                self.check_window(&first, before, &ctx)?;
             }
             (_, true) => self.explicit_pass(w, &ctx)?,
         }
@@ -259,9 +264,9 @@ impl Coupler {
         }
     }
 
-    /// The window check after an explicit window's first pass (`window_check.rs`): a re-run
-    /// with the window's end pressure measures its defect, and a third pass from the start
-    /// with the inputs of the first (`before`) gives back the window's results bit for bit.
+    /// The window check after an explicit window's first pass `w` (`window_check.rs`): a
+    /// re-run with the window's end pressure measures its defect, and a third pass from the
+    /// start with the inputs of the first (`before`) gives back the window's results bit for bit.
     fn check_window(
         &mut self,
         w: &Window,
@@ -270,12 +275,7 @@ impl Coupler {
     ) -> Result<()> {
         let (wall, t) = (self.wall, Instant::now());
         let first = self.ex.clone();
-        let again = Window {
-            iteration: 1,
-            rerun: true,
-            keep_breaks: false,
-            ..*w
-        };
+        let again = Window { iteration: 1, ..*w };
         // A re-run that fails (the solid diverging under p_w, the fluid refusing the apertures)
         // is a strike, not the end of a run that may be right.
         let rerun = self
@@ -283,7 +283,7 @@ impl Coupler {
             .and_then(|()| self.staggered(&again, ctx));
         let answer = rerun.is_ok().then_some(self.ex.pressure.as_slice());
         let verdict = self.check.record(w.index, w.steps, &first.pressure, answer);
-        let defect = self.check.last.unwrap_or(0.0);
+        let defect = self.check.last.map_or(0.0, |(d, _)| d);
         self.ex = before;
         self.explicit_pass(
             &Window {

@@ -18,7 +18,7 @@
 //! (nothing the check broke is kept), so a checked run gives the results of an unchecked one
 //! bit for bit (`scheme.rs`).
 
-use fdem_scene::scene::CHECK_STRIKES;
+use fdem_scene::scene::{Coupling, CHECK_STRIKES};
 
 /// The defect of a re-run that failed or answered non-finite pressures: 2, the largest that
 /// two finite answers can differ by in this measure (|p − q| ≤ |p| + |q| ≤ 2 max(|p|, |q|)).
@@ -40,8 +40,7 @@ pub struct WindowCheck {
     /// Largest defect seen, and the window of it.
     pub max: Option<(f64, u64)>,
     /// Defect of the last check, and its window.
-    pub last: Option<f64>,
-    pub last_at: Option<u64>,
+    pub last: Option<(f64, u64)>,
     /// Largest |p_w|₂ of a checked window so far, Pa (the scale of the near-zero skip).
     p_norm_max: f64,
 }
@@ -67,10 +66,15 @@ impl WindowCheck {
         }
     }
 
+    /// The settings of the scene's `[coupling]`.
+    pub fn from_scene(c: &Coupling) -> WindowCheck {
+        WindowCheck::new(c.check_every, c.check_tolerance)
+    }
+
     /// The log's note for window `index`: its defect if it was checked.
     pub fn note(&self, index: u64) -> String {
-        match (self.last_at, self.last) {
-            (Some(at), Some(d)) if at == index => format!(
+        match self.last {
+            Some((d, at)) if at == index => format!(
                 "window check: defect {d:.4e} ({} in a row above {}, over {} of the {} solid steps that stop the run)",
                 self.strikes,
                 self.tolerance,
@@ -131,8 +135,7 @@ impl WindowCheck {
             None => FAILED,
         };
         self.count += 1;
-        self.last = Some(d);
-        self.last_at = Some(index);
+        self.last = Some((d, index));
         if self.max.is_none_or(|(m, _)| d > m) {
             self.max = Some((d, index));
         }
