@@ -359,9 +359,18 @@ fn print_report(r: &Report) {
 pub fn run(opts: &crate::run::RunOptions) -> Result<ExitCode> {
     let s = crate::run::run(opts)?;
     eprintln!(
-        "{}: {} windows, {} solid steps to t = {:.4e} s in {:.2} s (solid {:.2} s, fluid {:.2} s, exchange {:.2} s, log {:.2} s, output {:.2} s{}){}; {} broken joints; injection pressure {} Pa; wrote {}",
+        "{}: {} windows{}, {} solid steps to t = {:.4e} s in {:.2} s (solid {:.2} s, fluid {:.2} s, exchange {:.2} s, log {:.2} s, output {:.2} s{}){}; {} broken joints; injection pressure {} Pa; wrote {}",
         s.scene.display(),
         s.windows,
+        match &s.window_control {
+            Some(c) => format!(
+                " (adaptive: {:.1} solid steps per window, {}–{})",
+                c["mean_steps"].as_f64().unwrap_or(0.0),
+                c["shortest"],
+                c["longest"]
+            ),
+            None => String::new(),
+        },
         s.steps,
         s.time,
         s.wall_s,

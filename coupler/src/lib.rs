@@ -21,3 +21,4 @@ pub mod stress_map;
 pub mod tips;
 pub mod verify_report;
 pub mod window_check;
+pub mod window_control;

@@ -85,6 +85,9 @@ pub struct RunSummary {
     /// Explicit coupling: the window checks' record (`None` for implicit runs and runs without
     /// a fluid; `coupler/src/window_check.rs`).
     pub window_check: Option<crate::window_check::WindowCheck>,
+    /// Adaptive windows (`coupling.window_change` > 0): the target, windows, mean, shortest and
+    /// longest solid steps per window (`coupler/src/window_control.rs`).
+    pub window_control: Option<serde_json::Value>,
     pub outputs: Vec<serde_json::Value>,
 }
 
@@ -504,6 +507,7 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
         exchange_change: c.exchange_change_max(),
         window_check: (!implicit && c.fluid.is_some() && c.check.every > 0)
             .then(|| c.check.clone()),
+        window_control: c.control.report(),
         outputs,
     };
     let path = out.join("summary.json");

@@ -11,6 +11,7 @@
 use crate::accelerate::{residual, Accelerator};
 use crate::participant::{Diagnostics, Exchange, Participant, Role, Window};
 use crate::window_check::{Verdict, WindowCheck};
+use crate::window_control::WindowControl;
 use fdem_scene::scene::{Coupling, CouplingScheme, Interpolation};
 use fdem_scene::{Error, Result};
 use std::time::Instant;
@@ -52,6 +53,8 @@ pub struct Coupler {
     pub implicit: Implicit,
     /// Explicit schemes: the window checks (`window_check.rs`).
     pub check: WindowCheck,
+    /// Adaptive window lengths (`window_control.rs`; off: every window has `sync_steps`).
+    pub control: WindowControl,
 }
 
 /// What a restarted run needs of the coupler after a window: the exchange, the clock, the wall
@@ -70,6 +73,8 @@ pub struct CouplerState {
     iterations_total: u64,
     #[serde(default)]
     check: WindowCheck,
+    #[serde(default)]
+    control: WindowControl,
 }
 
 /// The implicit scheme: iterate a window until the relative pressure residual
@@ -147,6 +152,7 @@ impl Coupler {
             monitor: PressureMonitor::default(),
             implicit: Implicit::from_scene(&Coupling::default()),
             check: WindowCheck::from_scene(&Coupling::default()),
+            control: WindowControl::default(),
         })
     }
 
@@ -154,6 +160,7 @@ impl Coupler {
     pub fn configure(&mut self, coupling: &Coupling) {
         self.implicit = Implicit::from_scene(coupling);
         self.check = WindowCheck::from_scene(coupling);
+        self.control = WindowControl::new(coupling.window_change);
     }
 
     /// The first participant (the solid, then the fluid) without the capability `can`.
@@ -165,7 +172,8 @@ impl Coupler {
     }
 
     /// The window that would come next with at most `max_steps` solid steps (the last window
-    /// of a run may be shorter than k). Asks the solid for its step.
+    /// of a run may be shorter than k; adaptive windows are at most k). Asks the solid for its
+    /// step.
     pub fn next_window(&mut self, max_steps: u64) -> Result<Window> {
         let t = Instant::now();
         let dt = self.solid.step(&self.ex)?;
@@ -176,7 +184,7 @@ impl Coupler {
                 self.solid.label()
             ))
         })?;
-        let steps = self.sync_steps.min(max_steps).max(1);
+        let steps = self.control.steps(self.sync_steps).min(max_steps).max(1);
         // t1 is accumulated like the solid's own clock, so both sides agree bit for bit.
         let mut t1 = self.time;
         for _ in 0..steps {
@@ -209,6 +217,15 @@ impl Coupler {
     /// Advances one window with the scheme. On error the state is that of the failure (the
     /// run stops; nothing is written from it).
     pub fn advance(&mut self, w: &Window) -> Result<()> {
+        let before = self.control.active().then(|| self.ex.clone());
+        self.advance_scheme(w)?;
+        if let Some(p0) = before {
+            self.control.record(w.steps, self.sync_steps, &p0, &self.ex);
+        }
+        Ok(())
+    }
+
+    fn advance_scheme(&mut self, w: &Window) -> Result<()> {
         let coupled = self.fluid.is_some();
         let implicit = self.scheme == CouplingScheme::Implicit;
         let ctx = |e: Error, who: &str| {
@@ -307,6 +324,9 @@ impl Coupler {
                     "a smaller coupling.sync_steps (now {})",
                     self.sync_steps
                 ));
+            }
+            if self.sync_steps > 1 && !self.control.active() {
+                cures.push("coupling.window_change = 0.01 (adaptive windows)".into());
             }
             if self.scheme == CouplingScheme::Jacobi {
                 cures.push("coupling.scheme = \"gauss-seidel\" (Jacobi lags both sides)".into());
@@ -482,6 +502,7 @@ impl Coupler {
             acc: self.implicit.acc.clone(),
             iterations_total: self.implicit.total,
             check: self.check.clone(),
+            control: self.control.clone(),
         }
     }
 
@@ -512,6 +533,7 @@ impl Coupler {
         self.implicit.acc = s.acc;
         self.implicit.total = s.iterations_total;
         self.check.resume(s.check);
+        self.control.resume(s.control);
         Ok(())
     }
 

@@ -166,7 +166,7 @@ fn a_run_killed_at_a_random_point_resumes_bit_identically() {
 }
 
 #[test]
-fn implicit_jacobi_and_full_contact_runs_resume_bit_identically() {
+fn implicit_jacobi_adaptive_and_full_contact_runs_resume_bit_identically() {
     let dir = tmp("ckpt-schemes");
     let jacobi = dir.join("jacobi.toml");
     std::fs::write(
@@ -180,13 +180,26 @@ fn implicit_jacobi_and_full_contact_runs_resume_bit_identically() {
         ),
     )
     .unwrap();
+    // Adaptive windows (coupling.window_change): the controller's wish is in the checkpoint.
+    let adaptive = dir.join("adaptive.toml");
+    std::fs::write(
+        &adaptive,
+        std::fs::read_to_string(scene()).unwrap().replacen(
+            "scheme = \"gauss-seidel\"",
+            "scheme = \"gauss-seidel\"\nwindow_change = 0.01",
+            1,
+        ),
+    )
+    .unwrap();
     let seed = seed();
     let steps = ["--max-steps", "1500"];
+    let long = ["--max-steps", "1500", "--sync-steps", "100"];
     // Solid only, contact mode "full": the detector and friction state are in the checkpoint.
     let contact = ["--max-steps", "2000", "--sync-steps", "2"];
     let cases = [
         (implicit_scene(&dir, "iqn-ils"), &steps[..]),
         (jacobi, &steps[..]),
+        (adaptive, &long[..]),
         (root().join("scenes/contact_impact.toml"), &contact[..]),
     ];
     for (k, (s, extra)) in cases.iter().enumerate() {

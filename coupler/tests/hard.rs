@@ -184,6 +184,84 @@ fn fixed_path_implicit_within_one_percent_with_held_and_ramped_inputs() {
     }
 }
 
+/// Adaptive windows (`coupling.window_change`, coupler/src/window_control.rs; docs/coupling.md,
+/// "Adaptive windows"): with `--sync-steps 1000` on the fixed path, fixed windows are first
+/// order in their length (implicit +8.8 % from the k = 1 reference, measured), and windows that
+/// follow the exchange's change (target 0.01) bring implicit and Gauss–Seidel back within 1 %
+/// (measured +0.22 % both); on long_window, whose answer depends on which joints break,
+/// Gauss–Seidel at k = 1000 is within 1 % (+0.52 %) where fixed windows stop at the window check.
+/// The controlled logs replay bit for bit (the windows' lengths come from the log).
+#[test]
+fn adaptive_windows_make_1000_step_windows_accurate() {
+    let dir = tmp("hard-adaptive");
+    let k1000 = ["--sync-steps", "1000"];
+    let edit = |scene: &Path, name: &str, scheme: &str, change: f64| {
+        edited_scene(
+            scene,
+            &dir,
+            name,
+            &[(
+                "[coupling]\nscheme = \"gauss-seidel\"\nsync_steps",
+                &format!("[coupling]\nscheme = \"{scheme}\"\nwindow_change = {change}\nsync_steps"),
+            )],
+        )
+    };
+    let fixed = hard("fixed_path");
+    let reference = run(&fixed, &dir.join("ref"), &["--sync-steps", "1"]).expect("reference");
+    let off = |v: f64, r: f64| (v - r).abs() / r;
+    let held = run(
+        &edit(&fixed, "fixed.toml", "implicit", 0.0),
+        &dir.join("fixed"),
+        &k1000,
+    )
+    .expect("implicit k = 1000 finishes");
+    assert!(
+        off(held, reference) > 0.03,
+        "fixed 1000-step windows are first order: {:.3e}",
+        off(held, reference)
+    );
+    for scheme in ["implicit", "gauss-seidel"] {
+        let out = dir.join(format!("adaptive-{scheme}"));
+        let v = run(
+            &edit(&fixed, &format!("{scheme}.toml"), scheme, 0.01),
+            &out,
+            &k1000,
+        )
+        .unwrap_or_else(|| panic!("{scheme}: adaptive windows stopped"));
+        let s = summary(&out);
+        eprintln!(
+            "fixed_path {scheme} adaptive: {v:.6e} vs {reference:.6e} ({:.2e}); {}",
+            off(v, reference),
+            s["window_control"]
+        );
+        assert!(
+            off(v, reference) <= 0.01,
+            "{scheme}: {:.3e}",
+            off(v, reference)
+        );
+        let wc = &s["window_control"];
+        assert_eq!(wc["shortest"], 1);
+        assert!(wc["longest"].as_u64().unwrap() > 100, "{wc}");
+        for who in ["solid", "fluid"] {
+            let (ok, r) = replay(&out.join("coupling.mcap"), who, &[]);
+            assert!(ok, "{who} replay of the adaptive {scheme} run: {r:#}");
+        }
+    }
+    let long = hard("long_window");
+    let reference = run(&long, &dir.join("long-ref"), &["--sync-steps", "1"]).expect("reference");
+    let v = run(
+        &edit(&long, "long.toml", "gauss-seidel", 0.01),
+        &dir.join("long"),
+        &k1000,
+    )
+    .expect("long_window adaptive");
+    assert!(
+        off(v, reference) <= 0.01,
+        "long_window: {:.3e}",
+        off(v, reference)
+    );
+}
+
 /// The explicit window check (coupler/src/window_check.rs; docs/coupling.md, "The explicit
 /// window check"). Checked at every window and never stopped, to_boundary (joints breaking up to the boundary, an
 /// implicit fluid) logs the arrays of the unchecked run bit for bit. With the defaults (every

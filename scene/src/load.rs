@@ -640,6 +640,7 @@ fn validate(l: &LoadedScene) -> Result<()> {
     }
     positive("coupling.tolerance", s.coupling.tolerance)?;
     positive("coupling.check_tolerance", s.coupling.check_tolerance)?;
+    non_negative("coupling.window_change", s.coupling.window_change)?;
     let w = s.coupling.relaxation;
     if !(w > 0.0 && w <= 1.0) {
         return err("coupling.relaxation", format!("must be in (0, 1], got {w}"));

@@ -504,6 +504,12 @@ pub struct Coupling {
     /// a row stop it (the staggering is bounded but wrong).
     #[serde(default = "default_check_tolerance")]
     pub check_tolerance: f64,
+    /// Adaptive windows: the target relative change |p_w − p_{w−1}|₂ / max(|p_w|₂, |p_{w−1}|₂)
+    /// of the exchanged pressure over one window (dimensionless; 0 = every window has
+    /// `sync_steps` solid steps). When positive, windows start at one solid step and follow the
+    /// change, between 1 and `sync_steps` steps (`coupler/src/window_control.rs`).
+    #[serde(default)]
+    pub window_change: f64,
 }
 
 /// Consecutive window checks above `coupling.check_tolerance` that stop an explicit run.
@@ -571,6 +577,7 @@ impl Default for Coupling {
             interpolation: Interpolation::default(),
             check_every: default_check_every(),
             check_tolerance: default_check_tolerance(),
+            window_change: 0.0,
         }
     }
 }
