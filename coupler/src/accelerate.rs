@@ -72,6 +72,12 @@ impl Accelerator {
     }
 
     /// Starts a window (keeps IQN-ILS columns of the last one for reuse).
+    /// Forgets this window's secant pairs (a window run again shorter: they are not reused).
+    pub fn drop_window(&mut self) {
+        self.v.clear();
+        self.w.clear();
+    }
+
     pub fn start_window(&mut self) {
         if !self.v.is_empty() && self.reuse > 0 {
             let v = std::mem::take(&mut self.v);

@@ -318,7 +318,7 @@ fn drive(
             Horizon::Time(t) if c.time < t => c.next_window_until(t, u64::MAX),
             _ => break,
         };
-        if let Err(e) = w.and_then(|w| c.advance(&w)) {
+        if let Err(e) = w.and_then(|mut w| c.advance(&mut w)) {
             stopped = Some(e.to_string());
             break;
         }

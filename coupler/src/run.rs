@@ -198,6 +198,16 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
             c.check.every = 0;
         }
     }
+    if c.control.active() && coupling.scheme != CouplingScheme::Implicit {
+        if let Some(label) = c.lacking(|p| p.can_rerun()).map(|p| p.label()) {
+            if !opts.quiet {
+                eprintln!(
+                    "warning: adaptive windows are not run again when they changed too much: {label} cannot re-run a window (no fmi3GetFMUState); they only shorten the next"
+                );
+            }
+            c.control.reject = false;
+        }
+    }
     if coupling.interpolation == Interpolation::Linear {
         if let Some(p) = c.lacking(|p| p.interpolates_inputs()) {
             return Err(model.scene.error(
@@ -363,11 +373,11 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
         if remaining == 0 || end_time.is_some_and(|e| c.time >= e) {
             break;
         }
-        let w = match end_time {
+        let mut w = match end_time {
             Some(e) => c.next_window_until(e, remaining)?,
             None => c.next_window(remaining)?,
         };
-        if let Err(err) = c.advance(&w) {
+        if let Err(err) = c.advance(&mut w) {
             // The log stays a valid record of the run up to the failure, which it names.
             if let Some(mut l) = log.take() {
                 // An implicit window that did not converge: its iterations show how.

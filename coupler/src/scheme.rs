@@ -90,6 +90,8 @@ pub struct Implicit {
     pub total: u64,
     /// The pressure the solid sees inside the window: held, or ramped from the window's start.
     pub interpolation: Interpolation,
+    /// The last window ended without converging (adaptive windows run it again shorter).
+    pub unconverged: bool,
 }
 
 /// One iteration of an implicit window: the pressure the solid received, the outputs of both
@@ -112,6 +114,7 @@ impl Implicit {
             iterations: vec![],
             total: 0,
             interpolation: c.interpolation,
+            unconverged: false,
         }
     }
 }
@@ -197,7 +200,8 @@ impl Coupler {
             t1,
             steps,
             dt,
-            rerun: self.scheme == CouplingScheme::Implicit,
+            rerun: self.scheme == CouplingScheme::Implicit
+                || (self.control.reject && self.control.active() && steps > 1),
             keep_breaks: self.scheme == CouplingScheme::Implicit,
         })
     }
@@ -216,16 +220,51 @@ impl Coupler {
 
     /// Advances one window with the scheme. On error the state is that of the failure (the
     /// run stops; nothing is written from it).
-    pub fn advance(&mut self, w: &Window) -> Result<()> {
-        let before = self.control.active().then(|| self.ex.clone());
-        self.advance_scheme(w)?;
-        if let Some(p0) = before {
-            self.control.record(w.steps, self.sync_steps, &p0, &self.ex);
+    ///
+    /// With adaptive windows (`window_control.rs`) a window that changed too much is run
+    /// again from its start, shorter: `w` is then the window taken.
+    pub fn advance(&mut self, w: &mut Window) -> Result<()> {
+        let start = self
+            .control
+            .active()
+            .then(|| (self.ex.clone(), self.check.clone()));
+        let mut redo = 0;
+        loop {
+            let done = self.advance_scheme(w, redo);
+            let Some((ex0, check0)) = &start else {
+                done?;
+                break;
+            };
+            let steps = match done {
+                // An implicit window that does not converge is run again a quarter as long.
+                Err(e) if !(self.implicit.unconverged && self.control.reject && w.steps > 1) => {
+                    return Err(e)
+                }
+                Err(_) => self.control.unconverged(w.steps),
+                Ok(()) => match self.control.judge(w.steps, self.sync_steps, ex0, &self.ex) {
+                    Some(steps) => steps,
+                    None => break,
+                },
+            };
+            // Back to the window's start; the participants restore theirs on the re-run (an
+            // iteration > 0; its first pass keeps no joint the longer attempt broke).
+            self.ex.clone_from(ex0);
+            self.check.clone_from(check0);
+            redo += 1;
+            let mut t1 = w.t0;
+            for _ in 0..steps {
+                t1 += w.dt;
+            }
+            *w = Window { t1, steps, ..*w };
         }
-        Ok(())
+        self.window = w.index;
+        self.time = w.t1;
+        self.steps += w.steps;
+        self.check(w)
     }
 
-    fn advance_scheme(&mut self, w: &Window) -> Result<()> {
+    /// The scheme's passes over window `w`; `redo` > 0 for a window run again shorter.
+    fn advance_scheme(&mut self, w: &Window, redo: u32) -> Result<()> {
         let coupled = self.fluid.is_some();
         let implicit = self.scheme == CouplingScheme::Implicit;
         let ctx = |e: Error, who: &str| {
@@ -252,23 +291,26 @@ impl Coupler {
                     .map_err(|e| ctx(e, "solid"))?;
                 self.wall.exchange_s += t.elapsed().as_secs_f64();
             }
-            (CouplingScheme::Implicit, true) => self.advance_implicit(w, &ctx)?,
-            (_, true) if self.check.due(self.steps, self.steps + w.steps) => {
-                let before = self.ex.clone();
-                let first = Window {
-                    rerun: true,
+            (CouplingScheme::Implicit, true) => self.advance_implicit(w, redo, &ctx)?,
+            (_, true) => {
+                // A re-run of a rejected window restores the start (iterations 1, 2 are the
+                // window check's passes).
+                let w = &Window {
+                    iteration: if redo > 0 { 2 + redo } else { 0 },
                     keep_breaks: false,
                     ..*w
                 };
-                self.explicit_pass(&first, &ctx)?;
-                self.check_window(&first, before, &ctx)?;
+                if self.check.due(self.steps, self.steps + w.steps) {
+                    let before = self.ex.clone();
+                    let first = Window { rerun: true, ..*w };
+                    self.explicit_pass(&first, &ctx)?;
+                    self.check_window(&first, before, &ctx)?;
+                } else {
+                    self.explicit_pass(w, &ctx)?;
+                }
             }
-            (_, true) => self.explicit_pass(w, &ctx)?,
         }
-        self.window = w.index;
-        self.time = w.t1;
-        self.steps += w.steps;
-        self.check(w)
+        Ok(())
     }
 
     /// One window of the explicit scheme (Gauss–Seidel or Jacobi).
@@ -292,7 +334,10 @@ impl Coupler {
     ) -> Result<()> {
         let (wall, t) = (self.wall, Instant::now());
         let first = self.ex.clone();
-        let again = Window { iteration: 1, ..*w };
+        let again = Window {
+            iteration: w.iteration.max(1),
+            ..*w
+        };
         // A re-run that fails (the solid diverging under p_w, the fluid refusing the apertures)
         // is a strike, not the end of a run that may be right.
         let rerun = self
@@ -425,9 +470,19 @@ impl Coupler {
     /// Iterates the window to convergence: the solid with the pressure guess, then the fluid
     /// with the solid's apertures; the acceleration proposes the next guess. Each re-run starts
     /// from the window's start state (the participants' `advance` contract).
-    fn advance_implicit(&mut self, w: &Window, ctx: &dyn Fn(Error, &str) -> Error) -> Result<()> {
+    fn advance_implicit(
+        &mut self,
+        w: &Window,
+        redo: u32,
+        ctx: &dyn Fn(Error, &str) -> Error,
+    ) -> Result<()> {
         if self.fluid.is_none() {
             return Ok(());
+        }
+        self.implicit.unconverged = false;
+        if redo > 0 {
+            // The longer attempt's secant pairs belong to another window's map.
+            self.implicit.acc.drop_window();
         }
         self.implicit.acc.start_window();
         self.implicit.iterations.clear();
@@ -436,10 +491,16 @@ impl Coupler {
         let start = (self.implicit.interpolation == Interpolation::Linear).then(|| self.ex.clone());
         let mut last = f64::NAN;
         for it in 0..self.implicit.max_iterations {
+            // A re-run shorter window's passes all restore (iterations after the longer
+            // attempt's), its first keeping none of the joints that attempt broke.
             let wi = Window {
-                iteration: it,
+                iteration: if redo > 0 {
+                    redo * self.implicit.max_iterations + it
+                } else {
+                    it
+                },
                 rerun: true,
-                keep_breaks: true,
+                keep_breaks: redo == 0 || it > 0,
                 ..*w
             };
             self.ex.pressure.clone_from(&p_in);
@@ -471,6 +532,7 @@ impl Coupler {
             }
             p_in = imp.acc.propose(&p_in, &self.ex.pressure);
         }
+        self.implicit.unconverged = true;
         let imp = &self.implicit;
         // Suggest the other acceleration: IQN-ILS where relaxation stalls, Aitken where the
         // quasi-Newton model keeps breaking down.

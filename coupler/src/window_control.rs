@@ -14,8 +14,11 @@
 //! `SAFETY × target / c` times its steps, at most `GROWTH` times the last wish, between 1 and
 //! `sync_steps` solid steps (a controller on the rate of change, as reservoir simulators pick
 //! their steps from a target pressure change). The first window of a run is one solid step:
-//! the step of the well pressure at t = 0 is the sharpest change a run sees. Nothing is
-//! rejected: a window that changed more than the target makes the next ones shorter.
+//! the step of the well pressure at t = 0 is the sharpest change a run sees. A window that
+//! changed more than `REJECT` times the target (a joint burst, a fracture reopening, a step of
+//! the well pressure inside a long window) is rejected: both participants return to its start
+//! and it is run again with the shorter length (the participants' re-run contract; without it,
+//! an FMU lacking fmi3GetFMUState, windows only shrink after the fact).
 //!
 //! The lengths depend only on the exchanged arrays, so a run and its restart, at any thread
 //! count, take the same windows; `fdem replay` reads them from the log.
@@ -26,6 +29,8 @@ use crate::participant::Exchange;
 pub const SAFETY: f64 = 0.9;
 /// Largest growth of the window from one window to the next.
 pub const GROWTH: f64 = 2.0;
+/// A window whose change exceeds this many targets is run again, shorter.
+pub const REJECT: f64 = 2.0;
 
 /// The controller's settings, its wish for the next window and the run's record.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -33,6 +38,9 @@ pub struct WindowControl {
     /// Target relative change of the exchanged pressure per window (0 = fixed windows of
     /// `sync_steps`).
     pub target: f64,
+    /// Whether a window that changed too much is run again (the participants can re-run).
+    #[serde(default)]
+    pub reject: bool,
     /// Solid steps wished for the next window (0 before the first one: one step).
     wish: u64,
     /// Largest |p_w|₂ so far, Pa: a change is measured against at least 1 % of it, so a network
@@ -45,12 +53,18 @@ pub struct WindowControl {
     pub steps: u64,
     pub shortest: u64,
     pub longest: u64,
+    /// Windows run again shorter, and the solid steps those first attempts took.
+    #[serde(default)]
+    pub rejected: u64,
+    #[serde(default)]
+    pub rejected_steps: u64,
 }
 
 impl WindowControl {
     pub fn new(target: f64) -> WindowControl {
         WindowControl {
             target,
+            reject: true,
             ..Default::default()
         }
     }
@@ -60,6 +74,7 @@ impl WindowControl {
     pub fn resume(&mut self, saved: WindowControl) {
         *self = WindowControl {
             target: self.target,
+            reject: self.reject,
             ..saved
         };
     }
@@ -77,23 +92,30 @@ impl WindowControl {
         }
     }
 
-    /// Takes a window of `steps` solid steps whose exchange went from `before` to `after`, and
-    /// sets the wish for the next one (at most `max` steps). The change is the larger of the
-    /// pressure's and the apertures'.
-    pub fn record(&mut self, steps: u64, max: u64, before: &Exchange, after: &Exchange) {
+    /// Judges a window of `steps` solid steps whose exchange went from `before` to `after`:
+    /// `Some(n)` — run it again with n < `steps` solid steps (the change exceeded `REJECT`
+    /// targets); `None` — accepted, and the wish for the next one is set (at most `max` steps).
+    /// The change is the larger of the pressure's and the apertures'.
+    pub fn judge(
+        &mut self,
+        steps: u64,
+        max: u64,
+        before: &Exchange,
+        after: &Exchange,
+    ) -> Option<u64> {
         if !self.active() {
-            return;
+            return None;
         }
         let (dp, p) = relative(&before.pressure, &after.pressure);
-        self.p_norm_max = self.p_norm_max.max(p);
-        let dp = dp / p.max(0.01 * self.p_norm_max).max(f64::MIN_POSITIVE);
         let (dw0, w0) = relative(&before.aperture_start, &after.aperture_start);
         let (dw1, w1) = relative(&before.aperture_end, &after.aperture_end);
-        self.w_norm_max = self.w_norm_max.max(w0.max(w1));
+        let p_norm_max = self.p_norm_max.max(p);
+        let w_norm_max = self.w_norm_max.max(w0.max(w1));
+        let dp = dp / p.max(0.01 * p_norm_max).max(f64::MIN_POSITIVE);
         let dw = (dw0 * dw0 + dw1 * dw1).sqrt()
             / (w0 * w0 + w1 * w1)
                 .sqrt()
-                .max(0.01 * self.w_norm_max)
+                .max(0.01 * w_norm_max)
                 .max(f64::MIN_POSITIVE);
         let change = dp.max(dw);
         let ratio = if change > 0.0 {
@@ -101,6 +123,12 @@ impl WindowControl {
         } else {
             f64::INFINITY
         };
+        if self.reject && steps > 1 && change > REJECT * self.target {
+            self.rejected += 1;
+            self.rejected_steps += steps;
+            return Some(((steps as f64 * ratio).floor() as u64).clamp(1, steps - 1));
+        }
+        (self.p_norm_max, self.w_norm_max) = (p_norm_max, w_norm_max);
         // The growth is capped against the wish, not the window taken: a window cut short by the
         // run's end or an output time does not shorten the ones after it.
         let grown = (steps as f64 * ratio).min(GROWTH * self.wish.max(1) as f64);
@@ -113,6 +141,15 @@ impl WindowControl {
             self.shortest.min(steps)
         };
         self.longest = self.longest.max(steps);
+        None
+    }
+
+    /// An implicit window of `steps` > 1 solid steps that did not converge: the steps to run it
+    /// again with (a quarter).
+    pub fn unconverged(&mut self, steps: u64) -> u64 {
+        self.rejected += 1;
+        self.rejected_steps += steps;
+        (steps / 4).clamp(1, steps.saturating_sub(1).max(1))
     }
 
     /// The record for summary.json (`None` when windows are fixed).
@@ -124,6 +161,8 @@ impl WindowControl {
                 "mean_steps": if self.windows > 0 { self.steps as f64 / self.windows as f64 } else { 0.0 },
                 "shortest": self.shortest,
                 "longest": self.longest,
+                "rejected": self.rejected,
+                "rejected_steps": self.rejected_steps,
             })
         })
     }
@@ -158,7 +197,7 @@ mod tests {
     fn fixed_windows_when_off() {
         let mut c = WindowControl::new(0.0);
         assert_eq!(c.steps(100), 100);
-        c.record(100, 100, &ex(&[0.0], 0.0), &ex(&[1.0], 1.0));
+        c.judge(100, 100, &ex(&[0.0], 0.0), &ex(&[1.0], 1.0));
         assert_eq!(c.steps(100), 100);
         assert_eq!(c.report(), None);
     }
@@ -173,33 +212,42 @@ mod tests {
         for _ in 0..12 {
             let n = c.steps(1000);
             taken.push(n);
-            c.record(n, 1000, &p, &p);
+            c.judge(n, 1000, &p, &p);
         }
         assert_eq!(taken, [1, 2, 4, 8, 16, 32, 64, 128, 256, 512, 1000, 1000]);
-        // The pressure up by 10 % over a 1000-step window, a change of 0.1 / 1.1: 0.9 × 0.01 /
-        // (0.1 / 1.1) of it next.
+        // The pressure up by 10 % over a 1000-step window, a change of 0.1 / 1.1 > 2 targets:
+        // the window is run again with 0.9 × 0.01 / (0.1 / 1.1) of its steps.
         let q = ex(&[1.1e6, 2.2e6], 1e-4);
-        c.record(1000, 1000, &p, &q);
-        assert_eq!(c.steps(1000), 99);
-        // Half the target (in the apertures this time): the next window grows by 1.8, below
-        // the cap of 2.
-        let r = ex(&[1.1e6, 2.2e6], 1.005e-4);
-        c.record(99, 1000, &q, &r);
+        assert_eq!(c.judge(1000, 1000, &p, &q), Some(99));
+        assert_eq!(c.steps(1000), 1000, "a rejection leaves the wish alone");
+        // The shorter window changed by half the target (in the apertures this time): accepted,
+        // and the next grows by 1.8, below the cap of 2 × the wish.
+        let r = ex(&[1.0e6, 2.0e6], 1.005e-4);
+        assert_eq!(c.judge(99, 1000, &p, &r), None);
         let expect = (99.0 * SAFETY * 0.01 / (0.005 / 1.005)).floor() as u64;
         assert_eq!(c.steps(1000), expect);
-        assert_eq!((c.windows, c.shortest, c.longest), (14, 1, 1000));
+        assert_eq!((c.windows, c.shortest, c.longest), (13, 1, 1000));
+        assert_eq!((c.rejected, c.rejected_steps), (1, 1000));
+        // Without re-runs the same window is accepted and the next one is short.
+        let mut c = WindowControl::new(0.01);
+        c.reject = false;
+        while c.steps(1000) < 1000 {
+            c.judge(c.steps(1000), 1000, &p, &p);
+        }
+        assert_eq!(c.judge(1000, 1000, &p, &q), None);
+        assert_eq!(c.steps(1000), 99);
     }
 
     #[test]
     fn a_change_near_zero_is_measured_against_the_run_scale() {
         let mut c = WindowControl::new(0.05);
-        c.record(1, 100, &ex(&[0.0, 0.0], 0.0), &ex(&[1.0e6, 0.0], 1e-4));
+        c.judge(1, 100, &ex(&[0.0, 0.0], 0.0), &ex(&[1.0e6, 0.0], 1e-4));
         assert_eq!(c.steps(100), 1, "the fill from zero is a full change");
         // A refill at 1e-9 of the scale changing by 100 %, a closed fracture's apertures at
         // 1e-6 of theirs: measured against 1 % of the scales, they are no change.
         for _ in 0..8 {
             let n = c.steps(100);
-            c.record(n, 100, &ex(&[1.0e-3, 0.0], 1e-10), &ex(&[0.0, 1.0e-3], 0.0));
+            c.judge(n, 100, &ex(&[1.0e-3, 0.0], 1e-10), &ex(&[0.0, 1.0e-3], 0.0));
         }
         assert_eq!(c.steps(100), 100);
     }
@@ -210,10 +258,10 @@ mod tests {
         let p = ex(&[1.0], 1.0);
         for _ in 0..10 {
             let n = c.steps(64);
-            c.record(n, 64, &p, &p);
+            c.judge(n, 64, &p, &p);
         }
         assert_eq!(c.steps(64), 64);
-        c.record(3, 64, &p, &p);
+        c.judge(3, 64, &p, &p);
         assert_eq!(c.steps(64), 64);
     }
 
@@ -223,7 +271,7 @@ mod tests {
         let p = ex(&[1.0], 1.0);
         for _ in 0..4 {
             let n = c.steps(100);
-            c.record(n, 100, &p, &p);
+            c.judge(n, 100, &p, &p);
         }
         let mut resumed = WindowControl::new(0.02);
         resumed.resume(c.clone());

@@ -251,8 +251,8 @@ pub fn run(opts: &CaseOptions, regime: Regime, h: f64, times: &[f64]) -> Result<
     let mut out = vec![];
     for &t in times {
         while c.time < t {
-            let w = c.next_window_until(t, u64::MAX)?;
-            c.advance(&w)?;
+            let mut w = c.next_window_until(t, u64::MAX)?;
+            c.advance(&mut w)?;
         }
         out.push(Sample {
             t: c.time,
