@@ -3,7 +3,8 @@
 //! For a scene: the k = 1 Gauss–Seidel reference over `steps` solid steps (or to the scene's
 //! `[time] end` if that comes first), then every scheme
 //! ([`Variant::ALL`]: Gauss–Seidel, Jacobi, implicit with constant relaxation, Aitken and
-//! IQN-ILS) at each sync window k of the sweep, each run to the reference's simulated time.
+//! IQN-ILS, and Gauss–Seidel with adaptive windows of at most k steps) at each sync window k of
+//! the sweep, each run to the reference's simulated time.
 //! A scheme's sweep stops at the first k whose run stops (a divergence or a window that does
 //! not converge, with its diagnosis) or whose error exceeds [`STOP_ERROR`].
 //!
@@ -90,15 +91,22 @@ pub enum Variant {
     GaussSeidel,
     Jacobi,
     Implicit(Acceleration),
+    /// Gauss–Seidel with adaptive windows of at most k steps (`coupling.window_change` =
+    /// [`ADAPTIVE_CHANGE`]).
+    Adaptive,
 }
 
+/// The target change of the adaptive variant (docs/coupling.md, "Adaptive windows").
+pub const ADAPTIVE_CHANGE: f64 = 0.01;
+
 impl Variant {
-    pub const ALL: [Variant; 5] = [
+    pub const ALL: [Variant; 6] = [
         Variant::GaussSeidel,
         Variant::Jacobi,
         Variant::Implicit(Acceleration::Constant),
         Variant::Implicit(Acceleration::Aitken),
         Variant::Implicit(Acceleration::IqnIls),
+        Variant::Adaptive,
     ];
 
     pub fn name(self) -> &'static str {
@@ -108,12 +116,13 @@ impl Variant {
             Variant::Implicit(Acceleration::Constant) => "implicit+constant",
             Variant::Implicit(Acceleration::Aitken) => "implicit+aitken",
             Variant::Implicit(Acceleration::IqnIls) => "implicit+iqn-ils",
+            Variant::Adaptive => "gauss-seidel+adaptive",
         }
     }
 
     fn scheme(self) -> CouplingScheme {
         match self {
-            Variant::GaussSeidel => CouplingScheme::GaussSeidel,
+            Variant::GaussSeidel | Variant::Adaptive => CouplingScheme::GaussSeidel,
             Variant::Jacobi => CouplingScheme::Jacobi,
             Variant::Implicit(_) => CouplingScheme::Implicit,
         }
@@ -299,6 +308,12 @@ fn drive(
         coupling.acceleration = a;
     }
     coupling.max_iterations = coupling.max_iterations.max(MAX_ITERATIONS);
+    // k is the window of the fixed variants, the longest window of the adaptive one.
+    coupling.window_change = if variant == Variant::Adaptive {
+        ADAPTIVE_CHANGE
+    } else {
+        0.0
+    };
     c.configure(&coupling);
     let start = Instant::now();
     let mut sampling = 0.0;

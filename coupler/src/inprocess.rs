@@ -80,6 +80,11 @@ impl Participant for SolidParticipant {
         true
     }
 
+    fn recovers(&self) -> bool {
+        // A failed advance leaves a state the window's snapshot fully replaces.
+        true
+    }
+
     fn set_inputs_start(&mut self, start: &Exchange) -> Result<()> {
         self.ramp_from = Some(start.pressure.clone());
         Ok(())
@@ -212,6 +217,11 @@ impl Participant for FluidParticipant {
             .map_err(|e| Error::Other(format!("fluid: aperture input: {e}")))
     }
     fn interpolates_inputs(&self) -> bool {
+        true
+    }
+
+    fn recovers(&self) -> bool {
+        // A failed advance leaves a state the window's snapshot fully replaces.
         true
     }
     fn set_inputs_start(&mut self, start: &Exchange) -> Result<()> {

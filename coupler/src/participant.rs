@@ -120,6 +120,12 @@ pub trait Participant: Send {
     fn can_rerun(&self) -> bool {
         true
     }
+    /// Whether, after an [`Participant::advance`] that failed, the participant can still return
+    /// to the window's start (adaptive windows run a failed window again, shorter). An FMU that
+    /// returned fmi3Error, or an external process that answered an error, cannot.
+    fn recovers(&self) -> bool {
+        false
+    }
     /// Whether [`Participant::set_inputs_start`] is supported.
     fn interpolates_inputs(&self) -> bool {
         false

@@ -236,11 +236,18 @@ impl Coupler {
                 break;
             };
             let steps = match done {
-                // An implicit window that does not converge is run again a quarter as long.
-                Err(e) if !(self.implicit.unconverged && self.control.reject && w.steps > 1) => {
-                    return Err(e)
+                // A window that failed — an implicit one that did not converge, or a pass
+                // that blew up in participants that can still return to the window's start —
+                // is run again a quarter as long, down to one solid step.
+                Err(e) => {
+                    let retry = self.control.reject
+                        && w.steps > 1
+                        && (self.implicit.unconverged || self.lacking(|p| p.recovers()).is_none());
+                    if !retry {
+                        return Err(e);
+                    }
+                    self.control.failed(w.steps)
                 }
-                Err(_) => self.control.unconverged(w.steps),
                 Ok(()) => match self.control.judge(w.steps, self.sync_steps, ex0, &self.ex) {
                     Some(steps) => steps,
                     None => break,
@@ -540,8 +547,14 @@ impl Coupler {
             fdem_scene::scene::Acceleration::IqnIls => "aitken",
             _ => "iqn-ils",
         };
+        // A one-step window has no smaller one (adaptive windows end their retries there).
+        let (shorter, one) = if w.steps > 1 {
+            ("a smaller coupling.sync_steps, ", "")
+        } else {
+            ("", " over one solid step")
+        };
         Err(Error::Other(format!(
-            "window {} (t = {:.6e} … {:.6e} s): the implicit coupling did not converge in {} iterations (relative pressure residual {:.3e}, tolerance {:e}). Cure: a smaller coupling.sync_steps, more coupling.max_iterations, or coupling.acceleration = \"{other}\"",
+            "window {} (t = {:.6e} … {:.6e} s): the implicit coupling did not converge in {} iterations{one} (relative pressure residual {:.3e}, tolerance {:e}). Cure: {shorter}more coupling.max_iterations, or coupling.acceleration = \"{other}\"",
             w.index,
             w.t0,
             w.t1,

@@ -18,7 +18,10 @@
 //! changed more than `REJECT` times the target (a joint burst, a fracture reopening, a step of
 //! the well pressure inside a long window) is rejected: both participants return to its start
 //! and it is run again with the shorter length (the participants' re-run contract; without it,
-//! an FMU lacking fmi3GetFMUState, windows only shrink after the fact).
+//! an FMU lacking fmi3GetFMUState, windows only shrink after the fact). A window of more than
+//! one step that fails — an implicit window that does not converge, or a participant that
+//! blows up, where the participants can still return to its start (in-process ones; not FMUs
+//! or external processes, which end at an error) — is run again a quarter as long.
 //!
 //! The lengths depend only on the exchanged arrays, so a run and its restart, at any thread
 //! count, take the same windows; `fdem replay` reads them from the log.
@@ -58,6 +61,9 @@ pub struct WindowControl {
     pub rejected: u64,
     #[serde(default)]
     pub rejected_steps: u64,
+    /// Of the rejected windows, those that failed.
+    #[serde(default)]
+    pub failed: u64,
 }
 
 impl WindowControl {
@@ -144,10 +150,11 @@ impl WindowControl {
         None
     }
 
-    /// An implicit window of `steps` > 1 solid steps that did not converge: the steps to run it
-    /// again with (a quarter).
-    pub fn unconverged(&mut self, steps: u64) -> u64 {
+    /// A window of `steps` > 1 solid steps that failed (an implicit window that did not
+    /// converge, a participant that blew up): the steps to run it again with (a quarter).
+    pub fn failed(&mut self, steps: u64) -> u64 {
         self.rejected += 1;
+        self.failed += 1;
         self.rejected_steps += steps;
         (steps / 4).clamp(1, steps.saturating_sub(1).max(1))
     }
@@ -163,6 +170,7 @@ impl WindowControl {
                 "longest": self.longest,
                 "rejected": self.rejected,
                 "rejected_steps": self.rejected_steps,
+                "failed": self.failed,
             })
         })
     }

@@ -1,5 +1,5 @@
 //! `fdem bench coupling-curve` on tiny cases (coupled_small, 200 solid steps, windows 1, 2, 5;
-//! the KGD scene's coarse mesh, 600 steps, windows 1 and 20): the structure of its report and
+//! the KGD scene's coarse mesh, 600 steps, windows 1 and 20; six schemes): the structure of its report and
 //! files, never its timing.
 
 mod common;
@@ -7,12 +7,13 @@ mod common;
 use common::{fdem, json, ok, root, tmp};
 use std::path::Path;
 
-const SCHEMES: [&str; 5] = [
+const SCHEMES: [&str; 6] = [
     "gauss-seidel",
     "jacobi",
     "implicit+constant",
     "implicit+aitken",
     "implicit+iqn-ils",
+    "gauss-seidel+adaptive",
 ];
 
 /// Runs the bench on `scene`; checks the report and the files; returns the report.
@@ -86,11 +87,21 @@ fn curve(scene: &str, steps: &str, windows: &str, quantities: &[&str]) -> serde_
             }
         }
     }
-    // The k = 1 Gauss–Seidel row is the reference run again: zero error in every quantity.
+    // The k = 1 Gauss–Seidel row is the reference run again: zero error in every quantity; so
+    // is the adaptive row at k = 1 (windows of at most one step).
     let gs1 = rows
         .iter()
         .find(|x| x["params"]["scheme"] == "gauss-seidel" && x["params"]["k"] == 1)
         .unwrap();
+    let adaptive1 = rows
+        .iter()
+        .find(|x| x["params"]["scheme"] == "gauss-seidel+adaptive" && x["params"]["k"] == 1)
+        .unwrap();
+    assert_eq!(
+        adaptive1["metrics"]["error"].as_f64(),
+        Some(0.0),
+        "{adaptive1}"
+    );
     assert_eq!(gs1["metrics"]["error"].as_f64(), Some(0.0), "{gs1}");
     assert_eq!(gs1["metrics"]["end_error"].as_f64(), Some(0.0), "{gs1}");
     for q in quantities {
