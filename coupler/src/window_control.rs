@@ -11,8 +11,8 @@
 //! alone is not enough — on `scenes/hard/fixed_path.toml` the well holds it while the fracture
 //! fills, and windows sized on it alone were 10 % off where apertures and pressure together
 //! give 0.2 % (docs/coupling.md, "Adaptive windows"). After each window the next one gets
-//! `SAFETY × target / c` times its steps, at most `GROWTH` times the last wish, between 1 and
-//! `sync_steps` solid steps (a controller on the rate of change, as reservoir simulators pick
+//! `SAFETY × target / c` times its steps, at most `GROWTH` times the last wish (and no more than
+//! its own length right after a rejection), between 1 and `sync_steps` solid steps (a controller on the rate of change, as reservoir simulators pick
 //! their steps from a target pressure change). The first window of a run is one solid step:
 //! the step of the well pressure at t = 0 is the sharpest change a run sees. A window that
 //! changed more than `REJECT` times the target (a joint burst, a fracture reopening, a step of
@@ -64,6 +64,9 @@ pub struct WindowControl {
     /// Of the rejected windows, those that failed.
     #[serde(default)]
     pub failed: u64,
+    /// The window being judged is a re-run of a rejected one: the next may not be longer.
+    #[serde(default)]
+    after_reject: bool,
 }
 
 impl WindowControl {
@@ -132,12 +135,19 @@ impl WindowControl {
         if self.reject && steps > 1 && change > REJECT * self.target {
             self.rejected += 1;
             self.rejected_steps += steps;
+            self.after_reject = true;
             return Some(((steps as f64 * ratio).floor() as u64).clamp(1, steps - 1));
         }
         (self.p_norm_max, self.w_norm_max) = (p_norm_max, w_norm_max);
         // The growth is capped against the wish, not the window taken: a window cut short by the
-        // run's end or an output time does not shorten the ones after it.
-        let grown = (steps as f64 * ratio).min(GROWTH * self.wish.max(1) as f64);
+        // run's end or an output time does not shorten the ones after it. Right after a
+        // rejection the window does not grow (the change that rejected it may not be over).
+        let cap = if std::mem::take(&mut self.after_reject) {
+            steps as f64
+        } else {
+            GROWTH * self.wish.max(1) as f64
+        };
+        let grown = (steps as f64 * ratio).min(cap);
         self.wish = (grown.floor() as u64).clamp(1, max.max(1));
         self.windows += 1;
         self.steps += steps;
@@ -156,6 +166,7 @@ impl WindowControl {
         self.rejected += 1;
         self.failed += 1;
         self.rejected_steps += steps;
+        self.after_reject = true;
         (steps / 4).clamp(1, steps.saturating_sub(1).max(1))
     }
 
@@ -229,12 +240,15 @@ mod tests {
         assert_eq!(c.judge(1000, 1000, &p, &q), Some(99));
         assert_eq!(c.steps(1000), 1000, "a rejection leaves the wish alone");
         // The shorter window changed by half the target (in the apertures this time): accepted,
-        // and the next grows by 1.8, below the cap of 2 × the wish.
+        // and, right after a rejection, the next is no longer; the one after grows by 1.8,
+        // below the cap of 2 × the wish.
         let r = ex(&[1.0e6, 2.0e6], 1.005e-4);
+        assert_eq!(c.judge(99, 1000, &p, &r), None);
+        assert_eq!(c.steps(1000), 99);
         assert_eq!(c.judge(99, 1000, &p, &r), None);
         let expect = (99.0 * SAFETY * 0.01 / (0.005 / 1.005)).floor() as u64;
         assert_eq!(c.steps(1000), expect);
-        assert_eq!((c.windows, c.shortest, c.longest), (13, 1, 1000));
+        assert_eq!((c.windows, c.shortest, c.longest), (14, 1, 1000));
         assert_eq!((c.rejected, c.rejected_steps), (1, 1000));
         // Without re-runs the same window is accepted and the next one is short.
         let mut c = WindowControl::new(0.01);

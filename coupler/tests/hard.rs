@@ -189,7 +189,7 @@ fn fixed_path_implicit_within_one_percent_with_held_and_ramped_inputs() {
 /// order in their length (implicit +8.8 % from the k = 1 reference, measured), and windows that
 /// follow the exchange's change (target 0.01) bring implicit and Gauss–Seidel back within 1 %
 /// (measured +0.20 % and +0.10 %); Gauss–Seidel at k = 1000 is −1.57 % on long_window (whose
-/// answer depends on which joints break) and −0.32 % on stiff_fluid, where fixed windows stop
+/// answer depends on which joints break) and −0.80 % on stiff_fluid, where fixed windows stop
 /// at the window check. The controlled logs, with windows run again shorter, replay bit for bit
 /// (the windows' lengths come from the log).
 #[test]
