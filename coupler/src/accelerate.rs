@@ -71,13 +71,14 @@ impl Accelerator {
         self.kind
     }
 
-    /// Starts a window (keeps IQN-ILS columns of the last one for reuse).
     /// Forgets this window's secant pairs (a window run again shorter: they are not reused).
+    /// Restarts and reused columns dropped during the longer attempt stay dropped.
     pub fn drop_window(&mut self) {
         self.v.clear();
         self.w.clear();
     }
 
+    /// Starts a window (keeps IQN-ILS columns of the last one for reuse).
     pub fn start_window(&mut self) {
         if !self.v.is_empty() && self.reuse > 0 {
             let v = std::mem::take(&mut self.v);

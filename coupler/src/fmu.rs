@@ -298,6 +298,13 @@ impl Participant for FmuParticipant {
                 }
             }
         } else {
+            if let (Some(v), true) = (self.refs.keep_broken, w.rerun) {
+                // A window run again shorter (adaptive windows) restores every joint on its
+                // first pass, as the in-process solid does.
+                self.inst
+                    .set_bool(v, &[w.keep_breaks])
+                    .map_err(|e| self.err(e))?;
+            }
             if self.saved != Some(w.index) {
                 return Err(self.err(format!(
                     "iteration {} of window {} without its iteration 0",

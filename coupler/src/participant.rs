@@ -25,7 +25,10 @@ impl Role {
 
 /// One sync window: the participants advance from `t0` to `t1` (s); the solid takes `steps`
 /// steps of `dt` (s). Window 0 is the initial state (t0 = t1 = 0, no steps); windows 1.. are
-/// advanced. `iteration` counts the passes of an implicit window (0 for explicit schemes).
+/// advanced. `iteration` counts the passes of a window: 0 for its first; > 0 for a re-run from
+/// its start (implicit iterations; the window check's passes 1 and 2; from 3 on, or after an
+/// implicit attempt's iterations, a window rejected by adaptive windows and run again shorter,
+/// with a smaller `t1` and `steps` than its first pass).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Window {
     pub index: u64,
@@ -34,8 +37,8 @@ pub struct Window {
     pub t1: f64,
     pub steps: u64,
     pub dt: f64,
-    /// The window may be re-run (implicit coupling, the explicit window check): participants
-    /// keep its start state.
+    /// The window may be re-run (implicit coupling, the explicit window check, adaptive windows
+    /// that may reject it): participants keep its start state.
     pub rerun: bool,
     /// A re-run keeps the joints an earlier pass of the window broke (implicit coupling:
     /// damage is irreversible across iterations); false for the explicit window check, whose
@@ -142,8 +145,9 @@ pub trait Participant: Send {
     }
     /// Advances over the window. Iteration 0 of a window starts from the current state (and
     /// the participant keeps that state); iteration k > 0 first returns to the state the
-    /// window started from (implicit coupling re-runs a window until it converges). The same
-    /// rule holds for external processes (docs/external.md) and FMUs (get/set FMU state).
+    /// window started from (implicit coupling re-runs a window until it converges) and advances
+    /// to this pass's `t1`, which adaptive windows may set earlier than the first pass's. The
+    /// same rule holds for external processes (docs/external.md) and FMUs (get/set FMU state).
     fn advance(&mut self, w: &Window) -> Result<()>;
     /// Writes this participant's outputs into `ex` (the other half is left alone).
     fn get_outputs(&mut self, ex: &mut Exchange) -> Result<()>;

@@ -55,6 +55,8 @@ pub struct Coupler {
     pub check: WindowCheck,
     /// Adaptive window lengths (`window_control.rs`; off: every window has `sync_steps`).
     pub control: WindowControl,
+    /// The last error came from the window check's verdict (never retried shorter).
+    check_verdict: bool,
 }
 
 /// What a restarted run needs of the coupler after a window: the exchange, the clock, the wall
@@ -156,6 +158,7 @@ impl Coupler {
             implicit: Implicit::from_scene(&Coupling::default()),
             check: WindowCheck::from_scene(&Coupling::default()),
             control: WindowControl::default(),
+            check_verdict: false,
         })
     }
 
@@ -163,7 +166,13 @@ impl Coupler {
     pub fn configure(&mut self, coupling: &Coupling) {
         self.implicit = Implicit::from_scene(coupling);
         self.check = WindowCheck::from_scene(coupling);
-        self.control = WindowControl::new(coupling.window_change);
+        // Without a fluid there is no exchange to follow: fixed windows.
+        let change = if self.fluid.is_some() {
+            coupling.window_change
+        } else {
+            0.0
+        };
+        self.control = WindowControl::new(change);
     }
 
     /// The first participant (the solid, then the fluid) without the capability `can`.
@@ -240,8 +249,11 @@ impl Coupler {
                 // that blew up in participants that can still return to the window's start —
                 // is run again a quarter as long, down to one solid step.
                 Err(e) => {
+                    // A window check's verdict is not a failure of the window: a checked run
+                    // takes the windows of an unchecked one.
                     let retry = self.control.reject
                         && w.steps > 1
+                        && !self.check_verdict
                         && (self.implicit.unconverged || self.lacking(|p| p.recovers()).is_none());
                     if !retry {
                         return Err(e);
@@ -272,6 +284,7 @@ impl Coupler {
 
     /// The scheme's passes over window `w`; `redo` > 0 for a window run again shorter.
     fn advance_scheme(&mut self, w: &Window, redo: u32) -> Result<()> {
+        self.check_verdict = false;
         let coupled = self.fluid.is_some();
         let implicit = self.scheme == CouplingScheme::Implicit;
         let ctx = |e: Error, who: &str| {
@@ -364,12 +377,14 @@ impl Coupler {
         self.wall = wall;
         self.wall.check_s += t.elapsed().as_secs_f64();
         if let Some(what) = first_difference(&first, &self.ex) {
+            self.check_verdict = true;
             return Err(Error::Other(format!(
                 "window {} (t = {:.6e} … {:.6e} s): the window check's re-run from the window's start did not reproduce its first pass ({what}): a participant does not return to its saved state exactly (an FMU's fmi3SetFMUState, an external participant's repeat of a window). Cure: coupling.check_every = 0",
                 w.index, w.t0, w.t1
             )));
         }
         if verdict == Verdict::Stop {
+            self.check_verdict = true;
             let mut cures = vec![];
             if self.sync_steps > 1 {
                 cures.push(format!(
@@ -379,6 +394,12 @@ impl Coupler {
             }
             if self.sync_steps > 1 && !self.control.active() {
                 cures.push("coupling.window_change = 0.01 (adaptive windows)".into());
+            }
+            if self.control.active() {
+                cures.push(format!(
+                    "a smaller coupling.window_change (now {})",
+                    self.control.target
+                ));
             }
             if self.scheme == CouplingScheme::Jacobi {
                 cures.push("coupling.scheme = \"gauss-seidel\" (Jacobi lags both sides)".into());
@@ -502,7 +523,8 @@ impl Coupler {
             // attempt's), its first keeping none of the joints that attempt broke.
             let wi = Window {
                 iteration: if redo > 0 {
-                    redo * self.implicit.max_iterations + it
+                    redo.saturating_mul(self.implicit.max_iterations)
+                        .saturating_add(it)
                 } else {
                     it
                 },

@@ -19,9 +19,12 @@
 //! the well pressure inside a long window) is rejected: both participants return to its start
 //! and it is run again with the shorter length (the participants' re-run contract; without it,
 //! an FMU lacking fmi3GetFMUState, windows only shrink after the fact). A window of more than
-//! one step that fails — an implicit window that does not converge, or a participant that
-//! blows up, where the participants can still return to its start (in-process ones; not FMUs
-//! or external processes, which end at an error) — is run again a quarter as long.
+//! one step that fails — an implicit window that does not converge, or a participant's pass
+//! that returns an error, where the participants can still return to its start (in-process
+//! ones; not FMUs or external processes, which end at an error) — is run again a quarter as
+//! long. The coupler's own divergence checks after an accepted window and the window check's
+//! verdict stop the run as with fixed windows. Rejected attempts count in the implicit
+//! iteration totals (and IQN-ILS restarts) of the summary: they are work done.
 //!
 //! The lengths depend only on the exchanged arrays, so a run and its restart, at any thread
 //! count, take the same windows; `fdem replay` reads them from the log.
@@ -38,8 +41,8 @@ pub const REJECT: f64 = 2.0;
 /// The controller's settings, its wish for the next window and the run's record.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct WindowControl {
-    /// Target relative change of the exchanged pressure per window (0 = fixed windows of
-    /// `sync_steps`).
+    /// Target relative change of the exchange per window, the larger of the pressure's and the
+    /// apertures' (dimensionless; 0 = fixed windows of `sync_steps`).
     pub target: f64,
     /// Whether a window that changed too much is run again (the participants can re-run).
     #[serde(default)]

@@ -181,16 +181,15 @@ fn implicit_jacobi_adaptive_and_full_contact_runs_resume_bit_identically() {
     )
     .unwrap();
     // Adaptive windows (coupling.window_change): the controller's wish is in the checkpoint.
-    let adaptive = dir.join("adaptive.toml");
-    std::fs::write(
-        &adaptive,
-        std::fs::read_to_string(scene()).unwrap().replacen(
+    let adaptive = common::edited_scene(
+        &scene(),
+        &dir,
+        "adaptive.toml",
+        &[(
             "scheme = \"gauss-seidel\"",
             "scheme = \"gauss-seidel\"\nwindow_change = 0.01",
-            1,
-        ),
-    )
-    .unwrap();
+        )],
+    );
     let seed = seed();
     let steps = ["--max-steps", "1500"];
     let long = ["--max-steps", "1500", "--sync-steps", "100"];

@@ -39,16 +39,7 @@ fn run(scene: &Path, out: &Path, extra: &[&str]) -> Option<f64> {
 
 /// [`run`] and the run's stderr.
 fn run_full(scene: &Path, out: &Path, extra: &[&str]) -> (Option<f64>, String) {
-    let mut args = vec![
-        "run",
-        scene.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-        "--no-timing",
-    ];
-    args.extend_from_slice(extra);
-    let o = fdem(&args);
+    let o = common::run_scene(scene, out, extra);
     let err = String::from_utf8_lossy(&o.stderr);
     let log = out.join("coupling.mcap");
     let what = format!("{} {extra:?}", scene.display());

@@ -9,17 +9,7 @@ use std::path::Path;
 use std::process::Command;
 
 fn run(dir: &Path, extra: &[&str]) {
-    let s = scene();
-    let mut args = vec![
-        "run",
-        s.to_str().unwrap(),
-        "--out",
-        dir.to_str().unwrap(),
-        "--quiet",
-        "--no-timing",
-    ];
-    args.extend_from_slice(extra);
-    ok(&fdem(&args));
+    ok(&common::run_scene(&scene(), dir, extra));
 }
 
 #[test]
@@ -372,4 +362,49 @@ fn jacobi_runs_deterministically_and_replays() {
         assert!(ok, "{who} replay of a Jacobi log: {r:#}");
         assert_eq!(r["scheme"], "Jacobi");
     }
+}
+
+/// Adaptive windows (`coupling.window_change`): the lengths follow the exchange, so 1 and 2
+/// threads take the same windows and write the same log; a scene without a fluid has no
+/// exchange to follow and keeps fixed windows of `sync_steps`.
+#[test]
+fn adaptive_windows_are_deterministic_and_fixed_without_a_fluid() {
+    let dir = tmp("adaptive-run");
+    let edit = |scene: &Path, name: &str, from: &str, to: &str| {
+        common::edited_scene(scene, &dir, name, &[(from, to)])
+    };
+    let go = |scene: &Path, out: &Path, extra: &[&str]| {
+        ok(&common::run_scene(scene, out, extra));
+        summary(out)
+    };
+    let s = edit(
+        &scene(),
+        "adaptive.toml",
+        "scheme = \"gauss-seidel\"",
+        "scheme = \"gauss-seidel\"\nwindow_change = 0.01",
+    );
+    let (a, b) = (dir.join("t1"), dir.join("t2"));
+    let long = ["--max-steps", "1500", "--sync-steps", "100", "--threads"];
+    let sa = go(&s, &a, &[&long[..], &["1"]].concat());
+    go(&s, &b, &[&long[..], &["2"]].concat());
+    let log = |d: &Path| std::fs::read(d.join("coupling.mcap")).unwrap();
+    assert!(log(&a) == log(&b), "1 and 2 threads took different windows");
+    let wc = &sa["window_control"];
+    assert_eq!(wc["shortest"], 1, "{wc}");
+    assert!(wc["windows"].as_u64().unwrap() < 1500, "{wc}");
+
+    // Solid only: fixed windows, no controller in the summary.
+    let solid = edit(
+        &root().join("scenes/contact_impact.toml"),
+        "solid.toml",
+        "[time]",
+        "[coupling]\nwindow_change = 0.01\n\n[time]",
+    );
+    let sm = go(
+        &solid,
+        &dir.join("solid"),
+        &["--no-log", "--max-steps", "200", "--sync-steps", "10"],
+    );
+    assert_eq!(sm["windows"], 20, "{sm}");
+    assert!(sm["window_control"].is_null(), "{sm}");
 }

@@ -504,10 +504,12 @@ pub struct Coupling {
     /// a row stop it (the staggering is bounded but wrong).
     #[serde(default = "default_check_tolerance")]
     pub check_tolerance: f64,
-    /// Adaptive windows: the target relative change |p_w − p_{w−1}|₂ / max(|p_w|₂, |p_{w−1}|₂)
-    /// of the exchanged pressure over one window (dimensionless; 0 = every window has
-    /// `sync_steps` solid steps). When positive, windows start at one solid step and follow the
-    /// change, between 1 and `sync_steps` steps (`coupler/src/window_control.rs`).
+    /// Adaptive windows: the target relative change of the exchange over one window, the larger
+    /// of the pressure's and the apertures' |x_w − x_{w−1}|₂ / max(|x_w|₂, |x_{w−1}|₂), each
+    /// against at least 1 % of its largest norm so far (dimensionless; 0 = every window has
+    /// `sync_steps` solid steps; ignored without `[fluid]`). When positive, windows start at one
+    /// solid step and follow the change, between 1 and `sync_steps` steps; a window that changed
+    /// by more than twice the target is run again shorter (`coupler/src/window_control.rs`).
     #[serde(default)]
     pub window_change: f64,
 }

@@ -48,6 +48,23 @@ def test_fmu_participants_give_the_in_process_log(fdem, small_fmus, tmp_path, sc
         assert sa["iterations_per_window"] > 1.5  # windows were re-run from saved FMU states
 
 
+@pytest.mark.parametrize("scheme", ["gauss-seidel", "implicit"])
+def test_adaptive_windows_with_fmus_give_the_in_process_log(fdem, small_fmus, tmp_path, scheme):
+    """Adaptive windows reject windows and run them again shorter through fmi3SetFMUState (an
+    implicit re-run's first pass restoring every joint): the FMUs give the in-process log."""
+    scene = scene_with_scheme(tmp_path, scheme)
+    scene.write_text(scene.read_text().replace("[coupling]\n", "[coupling]\nwindow_change = 0.01\n", 1))
+    common = [scene, "--max-steps", 1500, "--sync-steps", 50, "--quiet", "--no-timing"]
+    fdem("run", *common, "--out", tmp_path / "lib")
+    fdem("run", *common, "--out", tmp_path / "fmu",
+         "--solid-fmu", small_fmus / "solid.fmu", "--fluid-fmu", small_fmus / "fluid.fmu")
+    a = (tmp_path / "lib" / "coupling.mcap").read_bytes()
+    b = (tmp_path / "fmu" / "coupling.mcap").read_bytes()
+    assert a == b, f"{scheme}: the adaptive logs differ"
+    control = json.loads((tmp_path / "lib" / "summary.json").read_text())["window_control"]
+    assert control["rejected"] > 0 and control["longest"] > 1, control  # windows were re-run shorter
+
+
 @pytest.mark.parametrize("role", ["solid", "fluid"])
 def test_replay_with_an_fmu_is_bit_identical(fdem, small_fmus, tmp_path, role):
     scene = scene_with_scheme(tmp_path, "implicit")

@@ -37,6 +37,20 @@ pub fn ok(out: &Output) -> &Output {
     out
 }
 
+/// `fdem run SCENE --out OUT --quiet --no-timing EXTRA…` (not checked: see [`ok`]).
+pub fn run_scene(scene: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "run",
+        scene.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--no-timing",
+    ];
+    args.extend_from_slice(extra);
+    fdem(&args)
+}
+
 /// `out/summary.json` of a finished run.
 pub fn summary(out: &Path) -> serde_json::Value {
     serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap()

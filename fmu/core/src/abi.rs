@@ -227,11 +227,11 @@ impl<M: Model> Instance<M> {
         self.scene = scene;
         self.n_edges = s.n_edges;
         self.n_nodes = s.n_nodes;
-        self.inputs = s.inputs.clone();
+        let before = std::mem::replace(&mut self.inputs, s.inputs.clone());
         if let Some(ms) = &s.model {
             self.ensure_model()?;
             if let Some(m) = self.model.as_mut() {
-                m.set_state(ms, &self.inputs)?;
+                m.set_state(ms, &self.inputs, &before)?;
             }
         } else {
             self.model = None;

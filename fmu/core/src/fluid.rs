@@ -162,7 +162,12 @@ impl Model for FluidModel {
         self.solver.checkpoint()
     }
 
-    fn set_state(&mut self, s: &FluidState, inputs: &Inputs) -> Result<(), String> {
+    fn set_state(
+        &mut self,
+        s: &FluidState,
+        inputs: &Inputs,
+        _before: &Inputs,
+    ) -> Result<(), String> {
         // The geometry in force when the state was saved is that of its inputs; hand them over
         // first so the restored outputs are the saved instance's (a state saved before any
         // input was set keeps the geometry of the start).

@@ -63,8 +63,15 @@ pub trait Model: Sized + 'static {
         Err(format!("no Boolean output {vr}"))
     }
     fn state(&self) -> Self::State;
-    /// Restores a state; `inputs` are the inputs saved with it (already in force).
-    fn set_state(&mut self, s: &Self::State, inputs: &Inputs) -> Result<(), String>;
+    /// Restores a state; `inputs` are the inputs saved with it (already in force), `before` the
+    /// inputs in force before the restore (for flags that say how to restore, set just before
+    /// fmi3SetFMUState).
+    fn set_state(
+        &mut self,
+        s: &Self::State,
+        inputs: &Inputs,
+        before: &Inputs,
+    ) -> Result<(), String>;
     /// Whether [`Model::State`] can be serialised faithfully (else an error naming why).
     fn serializable(&self) -> Result<(), String> {
         Ok(())

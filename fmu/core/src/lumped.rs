@@ -279,7 +279,12 @@ impl Model for LumpedModel {
         self.state.clone()
     }
 
-    fn set_state(&mut self, s: &LumpedState, _inputs: &Inputs) -> Result<(), String> {
+    fn set_state(
+        &mut self,
+        s: &LumpedState,
+        _inputs: &Inputs,
+        _before: &Inputs,
+    ) -> Result<(), String> {
         if s.wet_nodes
             .iter()
             .any(|&n| n as usize >= self.network.n_nodes())

@@ -265,9 +265,16 @@ impl Model for SolidModel {
         self.solver.snapshot()
     }
 
-    fn set_state(&mut self, s: &SolidState, inputs: &Inputs) -> Result<(), String> {
+    fn set_state(
+        &mut self,
+        s: &SolidState,
+        _inputs: &Inputs,
+        before: &Inputs,
+    ) -> Result<(), String> {
         self.solver.check_snapshot(s).map_err(|e| e.to_string())?;
-        if inputs.bool(VR_KEEP_BROKEN).first() == Some(&true) {
+        // keep_broken as set when fmi3SetFMUState is called ("the joints broken now"), not as
+        // saved: a window run again shorter restores every joint, its iterations keep theirs.
+        if before.bool(VR_KEEP_BROKEN).first() == Some(&true) {
             self.solver.restore_keeping_breaks(s);
         } else {
             self.solver.restore(s);
