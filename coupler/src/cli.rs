@@ -33,7 +33,8 @@ pub struct CaseArgs {
     #[arg(long, value_name = "K,K,…", value_delimiter = ',')]
     pub windows: Option<Vec<u64>>,
     /// `fdem bench coupling-curve`: the schemes to sweep (comma-separated: gauss-seidel, jacobi,
-    /// implicit+constant, implicit+aitken, implicit+iqn-ils; default all).
+    /// implicit+constant, implicit+aitken, implicit+iqn-ils, gauss-seidel+adaptive —
+    /// Gauss–Seidel with adaptive windows of at most k steps; default all).
     #[arg(long, value_name = "S,S,…", value_delimiter = ',')]
     pub schemes: Option<Vec<String>>,
 }
