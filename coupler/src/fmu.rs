@@ -282,14 +282,16 @@ impl Participant for FmuParticipant {
     }
 
     fn advance(&mut self, w: &Window) -> Result<()> {
+        if let (Some(v), true) = (self.refs.keep_broken, w.rerun) {
+            // As the in-process solid: damage is irreversible across implicit re-runs, and a
+            // window run again shorter (adaptive windows) restores every joint on its first
+            // pass. The solid FMU reads it when fmi3SetFMUState is called.
+            self.inst
+                .set_bool(v, &[w.keep_breaks])
+                .map_err(|e| self.err(e))?;
+        }
         if w.iteration == 0 {
             if w.rerun {
-                if let Some(v) = self.refs.keep_broken {
-                    // As the in-process solid: damage is irreversible across implicit re-runs.
-                    self.inst
-                        .set_bool(v, &[w.keep_breaks])
-                        .map_err(|e| self.err(e))?;
-                }
                 self.inst.save_state().map_err(|e| self.err(e))?;
                 self.saved = Some(w.index);
                 if self.inputs.is_none() {
@@ -298,13 +300,6 @@ impl Participant for FmuParticipant {
                 }
             }
         } else {
-            if let (Some(v), true) = (self.refs.keep_broken, w.rerun) {
-                // A window run again shorter (adaptive windows) restores every joint on its
-                // first pass, as the in-process solid does.
-                self.inst
-                    .set_bool(v, &[w.keep_breaks])
-                    .map_err(|e| self.err(e))?;
-            }
             if self.saved != Some(w.index) {
                 return Err(self.err(format!(
                     "iteration {} of window {} without its iteration 0",

@@ -46,6 +46,18 @@ pub struct Window {
     pub keep_breaks: bool,
 }
 
+impl Window {
+    /// The end of `steps` solid steps of `dt` from `t0`, s, accumulated step by step like the
+    /// solid's own clock, so every side agrees on it bit for bit.
+    pub fn end(t0: f64, dt: f64, steps: u64) -> f64 {
+        let mut t = t0;
+        for _ in 0..steps {
+            t += dt;
+        }
+        t
+    }
+}
+
 /// The exchanged arrays (DESIGN §7). Edge arrays have `n_edges` entries in network edge order,
 /// `pressure` has `n_nodes` in network node order.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -195,10 +195,7 @@ fn replay_window(
             let dt = solid_step(p, prev, ex)?;
             w.dt = dt;
             w.steps = steps_of(cur, dt);
-            let mut t = cur.t0;
-            for _ in 0..w.steps {
-                t += dt;
-            }
+            let t = Window::end(cur.t0, dt, w.steps);
             if t != cur.t1 {
                 return Err(Error::Other(format!(
                     "the replayed solid's window ends at t = {t:e} s, the log's at {:e} s (its time step differs)",

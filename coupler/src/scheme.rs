@@ -197,11 +197,7 @@ impl Coupler {
             ))
         })?;
         let steps = self.control.steps(self.sync_steps).min(max_steps).max(1);
-        // t1 is accumulated like the solid's own clock, so both sides agree bit for bit.
-        let mut t1 = self.time;
-        for _ in 0..steps {
-            t1 += dt;
-        }
+        let t1 = Window::end(self.time, dt, steps);
         Ok(Window {
             index: self.window + 1,
             iteration: 0,
@@ -209,8 +205,7 @@ impl Coupler {
             t1,
             steps,
             dt,
-            rerun: self.scheme == CouplingScheme::Implicit
-                || (self.control.reject && self.control.active() && steps > 1),
+            rerun: self.scheme == CouplingScheme::Implicit || self.control.can_reject(steps),
             keep_breaks: self.scheme == CouplingScheme::Implicit,
         })
     }
@@ -251,8 +246,7 @@ impl Coupler {
                 Err(e) => {
                     // A window check's verdict is not a failure of the window: a checked run
                     // takes the windows of an unchecked one.
-                    let retry = self.control.reject
-                        && w.steps > 1
+                    let retry = self.control.can_reject(w.steps)
                         && !self.check_verdict
                         && (self.implicit.unconverged || self.lacking(|p| p.recovers()).is_none());
                     if !retry {
@@ -270,11 +264,11 @@ impl Coupler {
             self.ex.clone_from(ex0);
             self.check.clone_from(check0);
             redo += 1;
-            let mut t1 = w.t0;
-            for _ in 0..steps {
-                t1 += w.dt;
-            }
-            *w = Window { t1, steps, ..*w };
+            *w = Window {
+                t1: Window::end(w.t0, w.dt, steps),
+                steps,
+                ..*w
+            };
         }
         self.window = w.index;
         self.time = w.t1;

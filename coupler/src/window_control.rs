@@ -95,6 +95,11 @@ impl WindowControl {
         self.target > 0.0
     }
 
+    /// Whether a window of `steps` solid steps may be rejected and run again shorter.
+    pub fn can_reject(&self, steps: u64) -> bool {
+        self.active() && self.reject && steps > 1
+    }
+
     /// Solid steps of the next window, at most `max` (`coupling.sync_steps`).
     pub fn steps(&self, max: u64) -> u64 {
         if self.active() {
@@ -135,7 +140,7 @@ impl WindowControl {
         } else {
             f64::INFINITY
         };
-        if self.reject && steps > 1 && change > REJECT * self.target {
+        if self.can_reject(steps) && change > REJECT * self.target {
             self.rejected += 1;
             self.rejected_steps += steps;
             self.after_reject = true;
@@ -170,7 +175,7 @@ impl WindowControl {
         self.failed += 1;
         self.rejected_steps += steps;
         self.after_reject = true;
-        (steps / 4).clamp(1, steps.saturating_sub(1).max(1))
+        (steps / 4).max(1)
     }
 
     /// The record for summary.json (`None` when windows are fixed).
