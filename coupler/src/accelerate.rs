@@ -18,8 +18,11 @@
 //!
 //! Every proposal is bounded to 0 ≤ P ≤ 2 max H (gauge pressure of a fluid that cannot pull,
 //! and at most twice the largest pressure the fluid answered with in this window: a guess
-//! extrapolated far above every physical response over-opens and breaks the solid).
+//! extrapolated far above every physical response over-opens and breaks the solid), and a node
+//! the fluid answered dry is bisected inside its bracket (crate::bracket): secants through a
+//! dry answer say nothing about the wet side where the fixed point lies.
 
+use crate::bracket::Brackets;
 use fdem_scene::scene::Acceleration;
 
 /// Filtering threshold of the QR (relative to the largest |R_ii|).
@@ -47,6 +50,9 @@ pub struct Accelerator {
     /// Restarts in the current window.
     #[serde(default)]
     window_resets: u32,
+    /// Per-node brackets of this window's fixed point where the fluid answered dry.
+    #[serde(default)]
+    pub brackets: Brackets,
 }
 
 impl Accelerator {
@@ -64,6 +70,7 @@ impl Accelerator {
             cap: 0.0,
             resets: 0,
             window_resets: 0,
+            brackets: Brackets::default(),
         }
     }
 
@@ -76,6 +83,7 @@ impl Accelerator {
     pub fn drop_window(&mut self) {
         self.v.clear();
         self.w.clear();
+        self.brackets.clear();
     }
 
     /// Starts a window (keeps IQN-ILS columns of the last one for reuse).
@@ -93,19 +101,22 @@ impl Accelerator {
         self.omega = self.omega0;
         self.cap = 0.0;
         self.window_resets = 0;
+        self.brackets.clear();
     }
 
-    /// Aitken's step: ω from the last two residuals, then relaxation.
+    /// Aitken's step: ω from the last two residuals and the step actually taken between
+    /// them, ω_k = −s·(r_k − r_{k−1}) / |r_k − r_{k−1}|² with s = P_k − P_{k−1} (= ω_{k−1} r_{k−1}
+    /// unless a bound or a bracket changed the last proposal), then relaxation.
     fn aitken(&mut self, p: &[f64], r: &[f64]) -> Vec<f64> {
-        if let Some(r0) = &self.last_r {
+        if let (Some(r0), Some(h0)) = (&self.last_r, &self.last_h) {
             let (mut num, mut den) = (0.0, 0.0);
-            for (a, b) in r.iter().zip(r0) {
+            for (((a, b), h), x) in r.iter().zip(r0).zip(h0).zip(p) {
                 let d = a - b;
-                num += b * d;
+                num += (x - (h - b)) * d;
                 den += d * d;
             }
             if den > 0.0 {
-                self.omega = (-self.omega * num / den).clamp(-2.0, 2.0);
+                self.omega = (-num / den).clamp(-2.0, 2.0);
             }
         }
         relax(p, r, self.omega)
@@ -114,7 +125,7 @@ impl Accelerator {
     /// The next input given the current input `p` and output `h` = H(p).
     pub fn propose(&mut self, p: &[f64], h: &[f64]) -> Vec<f64> {
         let r: Vec<f64> = h.iter().zip(p).map(|(a, b)| a - b).collect();
-        let next = match self.kind {
+        let mut next = match self.kind {
             Acceleration::Constant => relax(p, &r, self.omega0),
             Acceleration::Aitken => self.aitken(p, &r),
             // After a second restart in one window the quasi-Newton model keeps failing here
@@ -153,6 +164,7 @@ impl Accelerator {
                 }
             }
         };
+        self.brackets.safeguard(p, h, &mut next);
         self.cap = h.iter().fold(self.cap, |m, &x| m.max(2.0 * x));
         let cap = self.cap;
         let mut next: Vec<f64> = next.into_iter().map(|x| x.clamp(0.0, cap)).collect();
@@ -344,19 +356,42 @@ mod tests {
 
     #[test]
     fn iqn_ils_hands_the_window_to_aitken_after_two_restarts() {
-        // Residuals 1, 2, 4 (two growths: two restarts), then 3: the next step is Aitken's,
-        // ω = −0.5 · 4 (3 − 4) / (3 − 4)² = 2 → 3 + 2 · 3 = 9 (the quasi-Newton step from the
-        // column (Δr, Δh) = (−1, 0) would give 6).
+        // Residuals 1, 2, 4 (two growths: two restarts), then 3.5: the next step is Aitken's,
+        // ω = −s (r − r₀) / (r − r₀)² = −1 · (−0.5) / 0.25 = 2 → 3 + 2 · 3.5 = 10, and no
+        // quasi-Newton column is kept.
         let mut acc = Accelerator::new(Acceleration::IqnIls, 0.5, 0);
         acc.start_window();
         for (p, h) in [(0.0, 1.0), (1.0, 3.0), (2.0, 6.0)] {
             acc.propose(&[p], &[h]);
         }
         assert_eq!(acc.resets, 2);
-        assert_eq!(acc.propose(&[3.0], &[6.0]), vec![9.0]);
+        assert_eq!(acc.propose(&[3.0], &[6.5]), vec![10.0]);
+        assert!(acc.v.is_empty());
         // A new window starts with the quasi-Newton model again.
         acc.start_window();
         assert_eq!(acc.window_resets, 0);
+    }
+
+    #[test]
+    fn every_acceleration_converges_on_a_stiff_node_that_answers_dry() {
+        // A stiff fluid in a thin fracture: node 0 answers H = max(0, 400 − 20 p₀ + p₁), steep
+        // and wet just below its fixed point, dry just above; node 1 is a mild neighbour. With
+        // the brackets Aitken takes 23 iterations and IQN-ILS 8; without them (the safeguard
+        // disabled, measured) 38 and 50.
+        let h = |p: &[f64]| {
+            vec![
+                (400.0 - 20.0 * p[0] + p[1]).max(0.0),
+                0.5 * p[1] + 0.05 * p[0] + 10.0,
+            ]
+        };
+        for kind in [Acceleration::Aitken, Acceleration::IqnIls] {
+            let mut acc = Accelerator::new(kind, 0.5, 0);
+            let (k, p) = solve(&mut acc, &h, vec![0.0, 0.0], 200);
+            let out = h(&p);
+            assert!(k < 30, "{kind:?}: {k} iterations, p = {p:?}");
+            assert!(acc.brackets.replaced > 0, "{kind:?}: no bisection");
+            assert!(residual(&p, &out) < 1e-12, "{kind:?}: {p:?}");
+        }
     }
 
     #[test]

@@ -3,6 +3,7 @@
 pub mod accelerate;
 pub mod backend;
 pub mod bench;
+pub mod bracket;
 pub mod cases;
 pub mod checkpoint;
 pub mod cli;
