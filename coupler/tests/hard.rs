@@ -343,16 +343,72 @@ fn window_check_changes_nothing_and_stops_bounded_wrong_staggering() {
     .expect("stiff_fluid at k = 1 finishes");
 }
 
-/// Implicit accuracy is not held on these (only the no-garbage rule): stiff_fluid's implicit
-/// run stops (not converged: the fluid answers a guess with no pressure at all), to_boundary's
-/// reference itself moves 2.2 % with a 10 % change of the step, and long_window at k = 5 is
-/// 2.9 % off (explicit 2.0 %): the window's own time error, which implicit iteration does not
-/// remove (docs/coupling.md).
+/// Implicit accuracy is not held on these (only the no-garbage rule): to_boundary's reference
+/// itself moves 2.2 % with a 10 % change of the step, and long_window at k = 5 is 2.9 % off
+/// (explicit 2.0 %): the window's own time error, which implicit iteration does not remove
+/// (docs/coupling.md).
 #[test]
-fn stiff_fluid_boundary_and_long_window_never_give_garbage() {
-    case("stiff_fluid", None);
+fn boundary_and_long_window_never_give_garbage() {
     case("to_boundary", None);
     case("long_window", None);
+}
+
+/// stiff_fluid (K_w × 100, δ₀ ÷ 100): implicit coupling finishes — at k = 1 with the default
+/// 20 iterations, at the scene's k = 5 with 50 — since a node the fluid answers with no
+/// pressure at all is bisected inside its bracket (coupler/src/bracket.rs; before, Aitken
+/// crawled down from such an answer and stopped at window 34 663 of k = 1). Its k = 1 explicit
+/// reference rings (docs/coupling.md) and is not converged in the step: it moves −4.5 % and
+/// +2.2 % when `dt_safety` goes from 0.5 to 0.8 and 0.4 (measured). The implicit answers are
+/// held to that spread of the reference widened by 1 % on each side.
+#[test]
+fn stiff_fluid_implicit_finishes_within_the_spread_of_its_reference() {
+    let dir = tmp("hard-stiff-implicit");
+    let scene = hard("stiff_fluid");
+    let mut refs = vec![];
+    for safety in ["0.8", "0.5", "0.4"] {
+        let edited = edited_scene(
+            &scene,
+            &dir,
+            &format!("ref{safety}.toml"),
+            &[(
+                "dt = \"auto\"\n",
+                &format!("dt = \"auto\"\ndt_safety = {safety}\n"),
+            )],
+        );
+        let v = run(
+            &edited,
+            &dir.join(format!("ref{safety}")),
+            &["--sync-steps", "1"],
+        )
+        .unwrap_or_else(|| panic!("the k = 1 reference at dt_safety {safety} stopped"));
+        refs.push(v);
+    }
+    let lo = refs.iter().cloned().fold(f64::INFINITY, f64::min) * 0.99;
+    let hi = refs.iter().cloned().fold(0.0, f64::max) * 1.01;
+    for (k, iterations) in [("1", "20"), ("5", "50")] {
+        let edited = edited_scene(
+            &scene,
+            &dir,
+            &format!("imp{k}.toml"),
+            &[(
+                "[coupling]\nscheme = \"gauss-seidel\"\nsync_steps",
+                &format!(
+                    "[coupling]\nscheme = \"implicit\"\nmax_iterations = {iterations}\nsync_steps"
+                ),
+            )],
+        );
+        let out = dir.join(format!("imp{k}"));
+        let v = run(&edited, &out, &["--sync-steps", k])
+            .unwrap_or_else(|| panic!("implicit k = {k} stopped"));
+        eprintln!(
+            "stiff_fluid implicit k = {k}: {v:.6e}, references {refs:?}, {} per window",
+            summary(&out)["iterations_per_window"]
+        );
+        assert!(
+            (lo..=hi).contains(&v),
+            "implicit k = {k}: {v:.6e} outside the references' spread {lo:.6e} … {hi:.6e}"
+        );
+    }
 }
 
 #[test]
