@@ -411,14 +411,40 @@ fn stiff_fluid_implicit_finishes_within_the_spread_of_its_reference() {
     }
 }
 
+/// Fixed windows of 10, 100 and 1000 steps never give garbage (implicit finishes +1.2, +9.1 and
+/// −85 % off: a converged window is self-consistent and its time error is not seen). With adaptive
+/// windows (`coupling.window_change = 0.01`, sync_steps the longest window) implicit coupling
+/// is within 1 % of the k = 1 reference at every one of them (measured +0.52, +0.58, +0.58 %;
+/// fixed k = 5 is −2.86 %).
 #[test]
-fn long_windows_of_10_100_1000_steps_never_give_garbage() {
+fn long_windows_of_10_100_1000_steps_never_give_garbage_and_adaptive_implicit_is_accurate() {
     let dir = tmp("hard-windows");
     let scene = hard("long_window");
     let imp = implicit(&scene, &dir);
+    let adaptive = edited_scene(
+        &scene,
+        &dir,
+        "adaptive.toml",
+        &[(
+            "[coupling]\nscheme = \"gauss-seidel\"\nsync_steps",
+            "[coupling]\nscheme = \"implicit\"\nwindow_change = 0.01\nsync_steps",
+        )],
+    );
+    let reference = run(&scene, &dir.join("ref"), &["--sync-steps", "1"]).expect("reference");
     for k in ["10", "100", "1000"] {
         run(&scene, &dir.join(format!("gs{k}")), &["--sync-steps", k]);
         run(&imp, &dir.join(format!("imp{k}")), &["--sync-steps", k]);
+        let v = run(
+            &adaptive,
+            &dir.join(format!("adaptive{k}")),
+            &["--sync-steps", k],
+        )
+        .unwrap_or_else(|| panic!("adaptive implicit k = {k} stopped"));
+        let rel = (v - reference).abs() / reference;
+        assert!(
+            rel <= 0.01,
+            "adaptive implicit k = {k}: {rel:.3e} from the reference"
+        );
     }
 }
 
