@@ -83,7 +83,6 @@ impl Accelerator {
     pub fn drop_window(&mut self) {
         self.v.clear();
         self.w.clear();
-        self.brackets.clear();
     }
 
     /// Starts a window (keeps IQN-ILS columns of the last one for reuse).

@@ -48,26 +48,22 @@ impl Bracket {
     fn record(&mut self, p: f64, r: f64, dry: bool, it: u32) {
         let end = End { p, r, it };
         if r > 0.0 {
-            if let Some(lo) = self.lo.filter(|e| p > e.p) {
+            if self.lo.is_none_or(|e| p > e.p) {
                 // A higher guess with no smaller residual: H is not falling here as the
                 // bracket assumes (other nodes moved), so the upper end is stale.
-                if r >= lo.r {
+                if self.lo.is_some_and(|e| r >= e.r) {
                     self.hi = None;
                 }
-            }
-            if self.lo.is_none_or(|e| p > e.p) {
                 self.lo = Some(end);
             }
             if self.hi.is_some_and(|(e, _)| e.p <= p) {
                 self.hi = None;
             }
         } else if r < 0.0 {
-            if let Some((hi, _)) = self.hi.filter(|(e, _)| p < e.p) {
-                if r <= hi.r {
+            if self.hi.is_none_or(|(e, _)| p < e.p) {
+                if self.hi.is_some_and(|(e, _)| r <= e.r) {
                     self.lo = None;
                 }
-            }
-            if self.hi.is_none_or(|(e, _)| p < e.p) {
                 self.hi = Some((end, dry));
             }
             if self.lo.is_some_and(|e| e.p >= p) {
@@ -108,14 +104,16 @@ impl Brackets {
     /// answered dry again or is proposed outside its bracket.
     pub fn safeguard(&mut self, p: &[f64], h: &[f64], next: &mut [f64]) {
         if self.nodes.len() != p.len() {
-            self.nodes = vec![Bracket::default(); p.len()];
+            // Keeps the allocation from window to window (`clear` empties it).
+            self.nodes.clear();
+            self.nodes.resize(p.len(), Bracket::default());
         }
         let it = self.it;
         self.it += 1;
-        for (((b, &pi), &hi), x) in self.nodes.iter_mut().zip(p).zip(h).zip(next) {
+        for (((b, &pi), &answer), x) in self.nodes.iter_mut().zip(p).zip(h).zip(next) {
             b.forget_older_than(it);
-            let dry = hi == 0.0 && pi > 0.0;
-            b.record(pi, hi - pi, dry, it);
+            let dry = answer == 0.0 && pi > 0.0;
+            b.record(pi, answer - pi, dry, it);
             let (Some(lo), Some((up, true))) = (b.lo, b.hi) else {
                 continue;
             };
