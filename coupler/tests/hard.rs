@@ -464,3 +464,61 @@ fn exchange_change_grows_with_the_window() {
     assert!(one.is_finite() && one > 0.0, "k = 1: {one}");
     assert!(five > 5.0 * one, "k = 1: {one}, k = 5: {five}");
 }
+
+/// `[solid] fluid_bound = "faces"` (the fluid's stiffening of the faces bounded per FDEM node,
+/// docs/coupling.md) where it is allowed, Gauss–Seidel at k = 1: every hard case finishes in
+/// fewer solid steps than with the vertex bound and injects the same volume within 1.5 %
+/// (measured: 19–26 % fewer steps; volumes within 0.06 % except stiff_fluid −1.14 %,
+/// to_boundary +1.11 % and well_step −0.57 %, runs whose answers move with the step). With
+/// windows of 5 steps the run is refused, naming the field and the cure.
+#[test]
+fn faces_bound_at_one_step_per_window_finishes_every_hard_case_in_fewer_steps() {
+    let dir = tmp("hard-faces");
+    let k1 = ["--sync-steps", "1"];
+    for name in [
+        "close_reopen",
+        "fixed_path",
+        "long_window",
+        "slivers",
+        "stiff_fluid",
+        "to_boundary",
+        "well_step",
+    ] {
+        let scene = hard(name);
+        let faces = edited_scene(
+            &scene,
+            &dir,
+            &format!("{name}.toml"),
+            &[
+                ("[solid]\n", "[solid]\nfluid_bound = \"faces\"\n"),
+                ("sync_steps = 5", "sync_steps = 1"),
+            ],
+        );
+        let (vo, fo) = (dir.join(format!("{name}-vertex")), dir.join(name));
+        let vertex = run(&scene, &vo, &k1).unwrap_or_else(|| panic!("{name}: vertex stopped"));
+        let v = run(&faces, &fo, &[]).unwrap_or_else(|| panic!("{name}: faces bound stopped"));
+        let steps = |out: &Path| summary(out)["steps"].as_u64().unwrap();
+        let rel = (v - vertex) / vertex;
+        eprintln!(
+            "{name}: faces {} steps, vertex {} steps; injected volume {rel:+.2e}",
+            steps(&fo),
+            steps(&vo)
+        );
+        assert!(steps(&fo) < steps(&vo), "{name}: no fewer steps");
+        assert!(
+            rel.abs() <= 0.015,
+            "{name}: {rel:+.3e} from the vertex-bound run"
+        );
+    }
+    let o = common::run_scene(
+        &dir.join("well_step.toml"),
+        &dir.join("k5"),
+        &["--sync-steps", "5"],
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("solid.fluid_bound") && err.contains("sync_steps = 5") && err.contains("Cure"),
+        "{err}"
+    );
+}

@@ -653,6 +653,11 @@ fn validate(l: &LoadedScene) -> Result<()> {
             "\"linear\" needs coupling.scheme = \"implicit\" (an explicit window does not know the pressure at its end)".into(),
         );
     }
+    if let (Some(so), Some(_)) = (&s.solid, &s.fluid) {
+        if let Some(why) = so.fluid_bound.refusal(&s.coupling, s.coupling.sync_steps) {
+            return err("solid.fluid_bound", why);
+        }
+    }
     non_negative("output.interval", s.output.interval)?;
     if let Some([a, b]) = s.output.view {
         finite2("output.view", a)?;

@@ -150,6 +150,41 @@ impl Default for TimeStep {
     }
 }
 
+/// `[solid] fluid_bound`: the bound on the fluid's stiffening of the fracture faces that the
+/// coupled critical step includes (DESIGN §7; docs/coupling.md, "The fluid's stiffening of the
+/// faces").
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum FluidBound {
+    /// 2 k_f / m at each network node, k_f = K_w L²/V and m its lightest FDEM node: as if one
+    /// node carried both edges of a fracture vertex. Its margin is what keeps held pressures
+    /// (windows of several steps, Jacobi, adaptive windows) and implicit iterations stable.
+    #[default]
+    Vertex,
+    /// Per FDEM node (Gershgorin's row of the face loads of eqs. 16–18 times K_w/V): about half
+    /// the vertex bound on a mesh jointed everywhere, whose face nodes carry one edge each. Only
+    /// where the pressure follows every solid step — Gauss–Seidel with `sync_steps = 1` and
+    /// fixed windows — as the explicit solid's own forces do.
+    Faces,
+}
+
+impl FluidBound {
+    /// Why this bound cannot set the step of a run with this coupling and `sync_steps` solid
+    /// steps per window (the scene's or the command line's), if it cannot.
+    pub fn refusal(self, coupling: &Coupling, sync_steps: u64) -> Option<String> {
+        let held = coupling.scheme != CouplingScheme::GaussSeidel
+            || sync_steps != 1
+            || coupling.window_change > 0.0;
+        (self == FluidBound::Faces && held).then(|| {
+            format!(
+                "\"faces\" holds only where the pressure follows every solid step (Gauss–Seidel, sync_steps = 1, window_change = 0); this run has scheme = \"{}\", sync_steps = {sync_steps}, window_change = {}, whose held pressures or iterations need the vertex bound's margin (docs/coupling.md). Cure: fluid_bound = \"vertex\" (the default) or that coupling",
+                coupling.scheme.name(),
+                coupling.window_change
+            )
+        })
+    }
+}
+
 /// `[solid]`: the rock (linear elastic triangles).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -177,6 +212,10 @@ pub struct Solid {
     /// stays at least this fraction of the solid's own; 0 = off, else in (0, 1).
     #[serde(default)]
     pub mass_scaling: f64,
+    /// How `dt = "auto"` bounds the stiffness the pressurised fluid adds to the fracture faces
+    /// in a coupled run (DESIGN §7).
+    #[serde(default)]
+    pub fluid_bound: FluidBound,
     /// Gravitational acceleration [g_x, g_y] acting on the rock, m/s² (e.g. [0, -9.81]).
     #[serde(default)]
     pub gravity: [f64; 2],
@@ -464,6 +503,17 @@ pub enum CouplingScheme {
     GaussSeidel,
     Jacobi,
     Implicit,
+}
+
+impl CouplingScheme {
+    /// The scheme's name in a scene file.
+    pub fn name(self) -> &'static str {
+        match self {
+            CouplingScheme::GaussSeidel => "gauss-seidel",
+            CouplingScheme::Jacobi => "jacobi",
+            CouplingScheme::Implicit => "implicit",
+        }
+    }
 }
 
 /// `[coupling]`.

@@ -4,7 +4,8 @@
 //! steps).
 
 use crate::SolidSolver;
-use fdem_scene::scene::{Scene, TimeStep};
+use fdem_scene::network::EdgeKind;
+use fdem_scene::scene::{FluidBound, Scene, TimeStep};
 use fdem_scene::{Error, Network, Result};
 
 /// The exchanged arrays the step depends on (DESIGN §7; edge arrays in network edge order,
@@ -16,6 +17,18 @@ pub struct ExchangeView<'a> {
     pub edge_length: &'a [f64],
     pub broken: &'a [bool],
     pub pressure: &'a [f64],
+}
+
+/// The pressurised fluid's stiffening of the fracture faces, from the exchanged arrays.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FaceStiffening {
+    /// k_f = K_w L²/V at each network node, N/m (the vertex bound and selective mass scaling).
+    pub k: Vec<f64>,
+    /// K_w G/V at each network node, Pa/m, G the length of its saturated joint edges (the
+    /// per-FDEM-node bound, [`SolidSolver::critical_step_faces`]).
+    pub c: Vec<f64>,
+    /// The saturated joint edges: (network edge, length m, mean opening m).
+    pub wet: Vec<(u32, f64, f64)>,
 }
 
 /// The step rule of a scene: `[solid] dt` (fixed or automatic with `dt_safety`) and the fluid's
@@ -30,6 +43,8 @@ pub struct StepRule {
     /// `[solid] mass_scaling`: the fraction of the solid's critical step the coupled step
     /// keeps by selective mass scaling (0 = off).
     pub mass_scaling: f64,
+    /// `[solid] fluid_bound`: how the fluid's stiffening of the faces enters the critical step.
+    pub bound: FluidBound,
 }
 
 impl StepRule {
@@ -46,6 +61,7 @@ impl StepRule {
                 .as_ref()
                 .map(|f| (f.bulk_modulus, f.initial_aperture)),
             mass_scaling: solid.map(|s| s.mass_scaling).unwrap_or(0.0),
+            bound: solid.map(|s| s.fluid_bound).unwrap_or_default(),
         }
     }
 
@@ -53,11 +69,23 @@ impl StepRule {
     /// k_f = K_w L² / V with L half the length of the node's broken edges whose two ends carry
     /// pressure (saturated) and V their half volume (mean aperture, floored at δ₀, × length).
     pub fn fluid_stiffness(&self, network: &Network, ex: &ExchangeView) -> Vec<f64> {
+        self.face_stiffening(network, ex).k
+    }
+
+    /// [`Self::fluid_stiffness`] together with what the per-FDEM-node bound
+    /// ([`SolidSolver::critical_step_faces`]) needs.
+    pub fn face_stiffening(&self, network: &Network, ex: &ExchangeView) -> FaceStiffening {
         let n = network.n_nodes();
-        let Some((kw, d0)) = self.fluid else {
-            return vec![0.0; n];
+        let mut out = FaceStiffening {
+            k: vec![0.0; n],
+            c: vec![0.0; n],
+            wet: vec![],
         };
-        let (mut len, mut vol) = (vec![0.0; n], vec![0.0; n]);
+        let Some((kw, d0)) = self.fluid else {
+            return out;
+        };
+        // Per node: L (half the wet length), G (the wet joint edges' length), V (half volume).
+        let (mut len, mut joint_len, mut vol) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         for (e, &[a, b]) in network.edge_nodes.iter().enumerate() {
             let (a, b) = (a as usize, b as usize);
             if !ex.broken[e] || ex.pressure[a] <= 0.0 || ex.pressure[b] <= 0.0 {
@@ -65,15 +93,26 @@ impl StepRule {
             }
             let l = ex.edge_length[e];
             let v = 0.5 * (ex.aperture_start[e].max(d0) + ex.aperture_end[e].max(d0)) * l;
+            let joint = matches!(network.edge_kind[e], EdgeKind::Joint { .. });
             for i in [a, b] {
                 len[i] += 0.5 * l;
                 vol[i] += 0.5 * v;
+                if joint {
+                    joint_len[i] += l;
+                }
+            }
+            if joint {
+                let delta = 0.5 * (ex.aperture_start[e] + ex.aperture_end[e]);
+                out.wet.push((e as u32, l, delta));
             }
         }
-        len.iter()
-            .zip(&vol)
-            .map(|(&l, &v)| if v > 0.0 { kw * l * l / v } else { 0.0 })
-            .collect()
+        for i in 0..n {
+            if vol[i] > 0.0 {
+                out.k[i] = kw * len[i] * len[i] / vol[i];
+                out.c[i] = kw * joint_len[i] / vol[i];
+            }
+        }
+        out
     }
 
     /// The step for the next window, s: the fixed `[solid] dt` (refused above the coupled
@@ -85,14 +124,14 @@ impl StepRule {
         network: &Network,
         ex: &ExchangeView,
     ) -> Result<f64> {
-        let k = self.checked_stiffness(network, ex)?;
+        let f = self.checked_stiffness(network, ex)?;
         if self.mass_scaling > 0.0 {
-            solver.scale_face_masses(&k, self.mass_scaling)?;
+            solver.scale_face_masses(&f.k, self.mass_scaling)?;
         }
-        self.step_for(solver, &k)
+        self.step_for(solver, &f)
     }
 
-    fn checked_stiffness(&self, network: &Network, ex: &ExchangeView) -> Result<Vec<f64>> {
+    fn checked_stiffness(&self, network: &Network, ex: &ExchangeView) -> Result<FaceStiffening> {
         for (name, n, want) in [
             ("aperture_start", ex.aperture_start.len(), network.n_edges()),
             ("aperture_end", ex.aperture_end.len(), network.n_edges()),
@@ -106,11 +145,14 @@ impl StepRule {
                 )));
             }
         }
-        Ok(self.fluid_stiffness(network, ex))
+        Ok(self.face_stiffening(network, ex))
     }
 
-    fn step_for(&self, solver: &SolidSolver, k: &[f64]) -> Result<f64> {
-        let critical = solver.critical_step_with(k)?;
+    fn step_for(&self, solver: &SolidSolver, f: &FaceStiffening) -> Result<f64> {
+        let critical = match self.bound {
+            FluidBound::Vertex => solver.critical_step_with(&f.k)?,
+            FluidBound::Faces => solver.critical_step_faces(&f.c, &f.wet)?,
+        };
         match self.fixed_dt {
             Some(dt) if dt > critical => Err(Error::Other(format!(
                 "solid.dt = {dt:e} s exceeds the coupled critical step {critical:e} s: the pressurised fluid stiffens the fracture faces (k_f = K_w L²/V, DESIGN §7) and the explicit solid would diverge. Cure: solid.dt = \"auto\", a smaller fixed dt, or implicit coupling"

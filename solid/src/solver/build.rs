@@ -245,6 +245,15 @@ impl SolidSolver {
                 *m = m.max(inv_mass[i]);
             }
         }
+        // Ends without a network node go to a last, unused row.
+        let n_net = model.network.n_nodes();
+        let net_joint_ends = Gather::new(
+            n_net + 1,
+            joint_net
+                .iter()
+                .flatten()
+                .map(|&k| if k == u32::MAX { n_net as u32 } else { k }),
+        );
         let serial = triangles.len() + joints.len() < SERIAL_BELOW;
         let mut s = SolidSolver {
             material,
@@ -267,6 +276,7 @@ impl SolidSolver {
             gather,
             partials: vec![[0.0; 4]; n.div_ceil(NODE_CHUNK)],
             pressure: vec![0.0; model.network.n_nodes()],
+            net_joint_ends,
             joint_net,
             net_inv_mass,
             node_net,

@@ -127,6 +127,8 @@ pub struct SolidSolver {
     pressure: Vec<f64>,
     /// Network node of each joint end (v0, v1).
     joint_net: Vec<[u32; 2]>,
+    /// The joint ends (2 k + end) at each network node (the inverse of `joint_net`).
+    net_joint_ends: Gather,
     /// Largest 1/m of the FDEM nodes at each network node (0 where none), for the coupled
     /// critical step.
     net_inv_mass: Vec<f64>,
@@ -223,6 +225,62 @@ impl SolidSolver {
         Ok(2.0 / omega * ((1.0 + self.zeta * self.zeta).sqrt() - self.zeta))
     }
 
+    /// The critical step with the pressurised fluid's stiffening of the fracture faces bounded
+    /// FDEM node by FDEM node (DESIGN §7). A saturated network node i raises its pressure by
+    /// K_w ΔV_i / V_i when the faces move, V_i = Σ ¼ (w_start + w_end) l over its wet edges; the
+    /// face loads of eqs. 16–18 put p_i l/3 on the nodes of an edge at i, p_i l/6 on those at
+    /// its other end and the shear p_i δ/4 on all four. Gershgorin's row sum of that stiffness
+    /// (|∂V_i/∂x| sums to G_i, the length of i's wet joint edges) at FDEM node j is
+    /// Σ_e [l_e (c_near/3 + c_far/6) + (c_0 + c_1) δ_e/4] over j's wet edges, with
+    /// `c[i]` = K_w G_i / V_i (Pa/m) at each network node; divided by m_j it bounds the fluid's
+    /// part of ω² (Weyl adds it to the solid's). `wet` lists the saturated joint edges as
+    /// (network edge, current length l m, mean opening δ m). Where one FDEM node carries both
+    /// edges of a vertex this is the vertex bound of [`Self::critical_step_with`] (2 k_i / m);
+    /// on a straight fracture, where each face node carries one edge, half of it.
+    /// Returns Δt_crit, s (the viscous factor included).
+    pub fn critical_step_faces(&self, c: &[f64], wet: &[(u32, f64, f64)]) -> Result<f64> {
+        if c.len() != self.pressure.len() {
+            return Err(Error::Other(format!(
+                "face stiffness array has {} values but the network has {} nodes",
+                c.len(),
+                self.pressure.len()
+            )));
+        }
+        let mut rows: Vec<(u32, f64)> = Vec::with_capacity(4 * wet.len());
+        for &(j, l, delta) in wet {
+            let Some(&k) = self.joint_index.get(j as usize) else {
+                return Err(Error::Other(format!(
+                    "face stiffness: edge {j} is not a joint edge ({} joints)",
+                    self.joint_index.len()
+                )));
+            };
+            let [v0, v1] = self.joint_net[k as usize];
+            if v0 == u32::MAX || v1 == u32::MAX {
+                continue;
+            }
+            let (c0, c1) = (c[v0 as usize], c[v1 as usize]);
+            if !(c0.is_finite() && c1.is_finite() && c0 >= 0.0 && c1 >= 0.0) {
+                return Err(Error::Other(format!(
+                    "face stiffness at the ends of edge {j} must be finite and ≥ 0, got {c0}, {c1}"
+                )));
+            }
+            let shear = 0.25 * (c0 + c1) * delta;
+            let end0 = l * (c0 / 3.0 + c1 / 6.0) + shear;
+            let end1 = l * (c0 / 6.0 + c1 / 3.0) + shear;
+            let [a0, a1, b0, b1] = self.joints.nodes[k as usize];
+            rows.extend([(a0, end0), (b0, end0), (a1, end1), (b1, end1)]);
+        }
+        // Stable sort: each node's entries are summed in the order given (deterministic).
+        rows.sort_by_key(|r| r.0);
+        let mut extra = 0.0f64;
+        for run in rows.chunk_by(|a, b| a.0 == b.0) {
+            let sum: f64 = run.iter().map(|r| r.1).sum();
+            extra = extra.max(sum * self.inv_mass[run[0].0 as usize]);
+        }
+        let omega = (self.critical.omega_max.powi(2) + extra).sqrt();
+        Ok(2.0 / omega * ((1.0 + self.zeta * self.zeta).sqrt() - self.zeta))
+    }
+
     /// Selective mass scaling (`[solid] mass_scaling`): the FDEM nodes of every network node i
     /// with an extra face stiffness `k[i]` > 0 (N/m, e.g. the fluid's k_f) get the mass
     /// max(m, 2 kᵢ / ((1/f² − 1) ω²)), ω the solid's highest frequency, so that
@@ -309,9 +367,17 @@ impl SolidSolver {
 
     /// [`Self::set_pressure`] of a checked array.
     fn apply_pressure(&mut self, p: &[f64]) {
-        self.pressure.copy_from_slice(p);
-        for (j, net) in self.joint_net.iter().enumerate() {
-            self.joints.pressure[j] = net.map(|k| if k == u32::MAX { 0.0 } else { p[k as usize] });
+        // Only the joint ends at network nodes whose pressure changed are rewritten (this runs
+        // every sync window and most joints of a large mesh stay dry): the same arrays, bit
+        // for bit, as rewriting every joint.
+        for (i, &pi) in p.iter().enumerate() {
+            if pi.to_bits() == self.pressure[i].to_bits() {
+                continue;
+            }
+            self.pressure[i] = pi;
+            for &end in self.net_joint_ends.of(i) {
+                self.joints.pressure[(end / 2) as usize][(end % 2) as usize] = pi;
+            }
         }
     }
 

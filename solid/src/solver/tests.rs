@@ -339,3 +339,222 @@ fn mass_scaling_keeps_the_step_and_undoes_itself() {
     }
     assert_eq!(s.positions(), fresh.positions());
 }
+
+/// The fluid's part of ω² on a crack across a unit square opened by 1 mm, as (the per-FDEM-node
+/// bound, the vertex bound 2 k_f / m, λ_max(M⁻¹ K_f)), K_f assembled independently of the
+/// bounds' algebra: the nodal forces per unit pressure of each network node from
+/// [`SolidSolver::internal_forces`] (the face loads of eqs. 16–18 as the solver applies them)
+/// and the derivatives of each node's fluid volume V_i = Σ ¼ (w_start + w_end) l by finite
+/// differences of the apertures the solver reports; λ_max by power iteration.
+fn face_bounds(joints: &str) -> (f64, f64, f64) {
+    use crate::coupled_step::{ExchangeView, StepRule};
+    let text = format!(
+        r#"
+[domain]
+width = 1.0
+height = 1.0
+[mesh]
+size = 0.1
+size_near = 0.05
+[solid]
+density = 2500.0
+young = 10.0e9
+poisson = 0.25
+[[fractures]]
+from = [0.0, 0.5]
+to = [1.0, 0.5]
+{joints}
+"#
+    );
+    let model = crate::verify::inline("open", &text).unwrap();
+    let mut s = SolidSolver::new(&model).unwrap();
+    // The block above the crack moves up rigidly by 1 mm (no element strains).
+    let w = 1e-3;
+    let mut moved = std::collections::BTreeSet::new();
+    for t in &s.triangles.nodes {
+        let cy: f64 = t.iter().map(|&q| s.x_ref[q as usize][1]).sum::<f64>() / 3.0;
+        if cy > 0.5 {
+            moved.extend(t.iter().copied());
+        }
+    }
+    for &q in &moved {
+        s.x[q as usize][1] += w;
+    }
+    let net = &model.network;
+    let (kw, d0) = (2.2e9, 5e-5);
+    let rule = StepRule {
+        fixed_dt: None,
+        safety: 1.0,
+        fluid: Some((kw, d0)),
+        mass_scaling: 0.0,
+        bound: Default::default(),
+    };
+    let a = s.apertures();
+    let pressure: Vec<f64> = (0..net.n_nodes() as u32)
+        .map(|i| {
+            let wet = net
+                .edge_nodes
+                .iter()
+                .enumerate()
+                .any(|(e, ends)| a.broken[e] && ends.contains(&i));
+            if wet {
+                1e6
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let view = ExchangeView {
+        aperture_start: &a.start,
+        aperture_end: &a.end,
+        edge_length: &a.length,
+        broken: &a.broken,
+        pressure: &pressure,
+    };
+    let faces = rule.face_stiffening(net, &view);
+    assert!(faces.wet.len() >= 15, "{} wet edges", faces.wet.len());
+    let w_solid2 = s.critical_step().omega_max.powi(2);
+    let omega2 = |dt: f64| (2.0 / dt).powi(2) - w_solid2;
+    let bound = omega2(s.critical_step_faces(&faces.c, &faces.wet).unwrap());
+    let vertex = omega2(s.critical_step_with(&faces.k).unwrap());
+
+    let volumes = |s: &SolidSolver| -> Vec<f64> {
+        let a = s.apertures();
+        let mut v = vec![0.0; net.n_nodes()];
+        for (e, &[i, j]) in net.edge_nodes.iter().enumerate() {
+            if a.broken[e] && pressure[i as usize] > 0.0 && pressure[j as usize] > 0.0 {
+                let ve = 0.5 * (a.start[e].max(d0) + a.end[e].max(d0)) * a.length[e];
+                v[i as usize] += 0.5 * ve;
+                v[j as usize] += 0.5 * ve;
+            }
+        }
+        v
+    };
+    let v0 = volumes(&s);
+    let wet: Vec<usize> = (0..net.n_nodes()).filter(|&i| v0[i] > 0.0).collect();
+    let dofs: Vec<(usize, usize)> = s
+        .joints
+        .nodes
+        .iter()
+        .zip(&s.joints.broken)
+        .filter(|(_, &b)| b)
+        .flat_map(|(n, _)| n.iter().flat_map(|&q| [(q as usize, 0), (q as usize, 1)]))
+        .collect::<std::collections::BTreeSet<_>>()
+        .into_iter()
+        .collect();
+    // g[r][d] = ∂V_i/∂x_d by central differences (V is linear in x above the floor δ₀).
+    let h = 1e-7;
+    let mut g = vec![vec![0.0; dofs.len()]; wet.len()];
+    for (d, &(q, c)) in dofs.iter().enumerate() {
+        let x0 = s.x[q][c];
+        s.x[q][c] = x0 + h;
+        let vp = volumes(&s);
+        s.x[q][c] = x0 - h;
+        let vm = volumes(&s);
+        s.x[q][c] = x0;
+        for (r, &i) in wet.iter().enumerate() {
+            g[r][d] = (vp[i] - vm[i]) / (2.0 * h);
+        }
+    }
+    // f[r][d] = ∂F_d/∂p_i: the internal forces with p_i = 1 MPa minus those without, per Pa.
+    let internal = |s: &mut SolidSolver, p: &[f64]| -> Vec<[f64; 2]> {
+        s.set_pressure(p).unwrap();
+        let f = s.internal_forces();
+        let mut by_internal = vec![[0.0; 2]; f.len()];
+        for (d, v) in f.into_iter().enumerate() {
+            by_internal[s.perm.node_index[d] as usize] = v;
+        }
+        by_internal
+    };
+    let zero = vec![0.0; net.n_nodes()];
+    let base = internal(&mut s, &zero);
+    let mut f = vec![vec![0.0; dofs.len()]; wet.len()];
+    for (r, &i) in wet.iter().enumerate() {
+        let mut p = zero.clone();
+        p[i] = 1e6;
+        let loaded = internal(&mut s, &p);
+        for (d, &(q, c)) in dofs.iter().enumerate() {
+            f[r][d] = (loaded[q][c] - base[q][c]) / 1e6;
+        }
+    }
+    // Power iteration on M⁻¹ K_f, K_f = Σ_i (K_w / V_i) f_i g_iᵀ.
+    let mut x: Vec<f64> = (0..dofs.len()).map(|d| 1.0 + (d % 7) as f64).collect();
+    let mut lambda = 0.0;
+    for _ in 0..1000 {
+        let mut y = vec![0.0; dofs.len()];
+        for (r, &i) in wet.iter().enumerate() {
+            let gx: f64 = g[r].iter().zip(&x).map(|(a, b)| a * b).sum();
+            for d in 0..dofs.len() {
+                y[d] += kw / v0[i] * f[r][d] * gx;
+            }
+        }
+        for (d, &(q, _)) in dofs.iter().enumerate() {
+            y[d] *= s.inv_mass[q];
+        }
+        let norm = y.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let xn = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+        lambda = norm / xn;
+        x = y.iter().map(|v| v / norm).collect();
+    }
+    (bound, vertex, lambda)
+}
+
+/// The per-FDEM-node bound on the fluid's stiffening of the faces (DESIGN §7) holds
+/// (≥ λ_max(M⁻¹ K_f)) and is not far above it, on a continuum mesh — where one FDEM node per
+/// side carries both edges of a crack vertex, so it is about the vertex bound 2 k_f / m — and on
+/// a mesh jointed everywhere (every triangle its own nodes, as in the §6.1 scenes), where each
+/// face node carries one edge and the bound is half the vertex bound or less (measured: 0.42, and
+/// 1.17 × λ_max; on the continuum 1.02 × the vertex bound and 1.53 × λ_max).
+#[test]
+fn the_face_bound_holds_and_lies_well_below_the_vertex_bound_where_every_triangle_has_its_nodes() {
+    let (bound, vertex, lambda) = face_bounds("");
+    eprintln!("continuum: bound {bound:e}, vertex {vertex:e}, λ_max {lambda:e}");
+    assert!(
+        lambda > 0.0 && bound >= lambda,
+        "{bound:e} < λ_max {lambda:e}"
+    );
+    assert!(bound < 3.0 * lambda, "{bound:e} far above λ_max {lambda:e}");
+    assert!(
+        bound < 1.2 * vertex && bound > 0.8 * vertex,
+        "{bound:e} vs {vertex:e}"
+    );
+
+    let joints = "[joints]\nzones = [[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]]\ntensile_strength = 1.0e6\ncohesion = 2.0e6\nfriction_angle = 30.0\nGI = 10.0\nGII = 50.0\n";
+    let (bound, vertex, lambda) = face_bounds(joints);
+    eprintln!("jointed: bound {bound:e}, vertex {vertex:e}, λ_max {lambda:e}");
+    assert!(
+        lambda > 0.0 && bound >= lambda,
+        "{bound:e} < λ_max {lambda:e}"
+    );
+    assert!(bound < 3.0 * lambda, "{bound:e} far above λ_max {lambda:e}");
+    assert!(bound < 0.75 * vertex, "{bound:e} vs {vertex:e}");
+}
+
+/// `set_pressure` rewrites only the joint ends whose network node changed: after any sequence
+/// of pressures the joints carry what a fresh solver given the last one carries.
+#[test]
+fn set_pressure_after_other_pressures_loads_the_joints_like_a_fresh_solver() {
+    let model = crate::bench::jointed_square(0.2).unwrap();
+    let n = model.network.n_nodes();
+    let mut a = SolidSolver::new(&model).unwrap();
+    let first: Vec<f64> = (0..n).map(|i| 1e5 * (i % 5) as f64).collect();
+    let last: Vec<f64> = (0..n)
+        .map(|i| {
+            if i % 3 == 0 {
+                first[i]
+            } else {
+                2e5 * (i % 7) as f64
+            }
+        })
+        .collect();
+    a.set_pressure(&first).unwrap();
+    a.set_pressure(&last).unwrap();
+    let mut b = SolidSolver::new(&model).unwrap();
+    b.set_pressure(&last).unwrap();
+    assert!(a.joints.pressure.iter().any(|p| p[0] != 0.0 || p[1] != 0.0));
+    for (k, (pa, pb)) in a.joints.pressure.iter().zip(&b.joints.pressure).enumerate() {
+        let want = a.joint_net[k].map(|q| if q == u32::MAX { 0.0 } else { last[q as usize] });
+        assert_eq!(pa.map(f64::to_bits), pb.map(f64::to_bits), "joint {k}");
+        assert_eq!(pa.map(f64::to_bits), want.map(f64::to_bits), "joint {k}");
+    }
+}
