@@ -32,12 +32,22 @@ pub struct NetworkState {
     /// Fluid volume of each active edge (mean floored aperture × length), m² per unit
     /// thickness; 0 on inactive edges.
     pub edge_volume: Vec<f64>,
-    /// Current length of each edge, m.
+    /// Current length of each active edge, m (0 on the others).
     pub length: Vec<f64>,
     /// Wet edges, ascending (the hot loops run over this list).
     pub wet_edges: Vec<u32>,
     /// Cell is part of the wet network.
     pub cell_wet: Vec<bool>,
+    /// Wet cells, ascending.
+    pub wet_cells: Vec<u32>,
+    /// The wet cells of the update before (whose volumes are cleared).
+    last_wet_cells: Vec<u32>,
+    /// Active edges, ascending.
+    active_edges: Vec<u32>,
+    /// Edge is a well or a preset fracture (active whatever the solid says).
+    fixed: Vec<bool>,
+    /// Cells with a hole area.
+    hole_cells: Vec<u32>,
     /// Volume of each cell, m²: half the volume of its wet edges (paper §3.3), plus the hole's
     /// area for a hole cell; a boundary cell without any wet edge gets half the volume of its
     /// incident edges at δ₀ so that an injection always has somewhere to go.
@@ -55,6 +65,11 @@ pub struct ApertureInput<'a> {
 impl NetworkState {
     /// Checks the arrays and rebuilds the state. `bc_cells` are the roots of the wet network,
     /// `hole_area` the reservoir area of each hole cell (0 for other cells).
+    ///
+    /// This runs every sync window on networks where most edges are intact joints: after one
+    /// pass that checks the arrays and lists the active edges, the work is over the edges and
+    /// cells that are or were active or wet (the arrays hold what rebuilding them whole would).
+    #[allow(clippy::too_many_arguments)]
     pub fn update(
         &mut self,
         input: &ApertureInput,
@@ -67,32 +82,48 @@ impl NetworkState {
     ) -> Result<()> {
         let n = kinds.len();
         check_sizes(input, n)?;
-        let active_at = |e: usize| match &kinds[e] {
-            EdgeKind::Well { .. } => true,
-            EdgeKind::Joint { preset, .. } => *preset || input.broken[e],
-        };
+        if self.fixed.len() != n {
+            self.fixed = kinds
+                .iter()
+                .map(|k| match k {
+                    EdgeKind::Well { .. } => true,
+                    EdgeKind::Joint { preset, .. } => *preset,
+                })
+                .collect();
+            self.hole_cells = (0..hole_area.len() as u32)
+                .filter(|&c| hole_area[c as usize] != 0.0)
+                .collect();
+        }
         // Checked before anything changes: rejected arrays leave the last geometry in place.
-        let valid = (0..n).all(|e| {
-            let (a, b, l) = (
-                input.aperture_start[e],
-                input.aperture_end[e],
-                input.edge_length[e],
-            );
-            a.is_finite()
-                && b.is_finite()
-                && l.is_finite()
-                && (l > 0.0 || (l == 0.0 && !active_at(e)))
-        });
-        if !valid {
+        // Branch-free, so that the pass over all edges stays a streaming one.
+        let finite = |a: &[f64]| a.iter().fold(true, |ok, v| ok & v.is_finite());
+        let lengths_ok = input
+            .edge_length
+            .iter()
+            .zip(&self.fixed)
+            .zip(input.broken)
+            .fold(true, |ok, ((&l, &f), &b)| {
+                ok & l.is_finite() & ((l > 0.0) | ((l == 0.0) & !(f | b)))
+            });
+        if !(lengths_ok && finite(input.aperture_start) && finite(input.aperture_end)) {
             // The message names the first bad entry of the first bad array.
-            let active: Vec<bool> = (0..n).map(active_at).collect();
+            let active: Vec<bool> = (0..n).map(|e| self.fixed[e] || input.broken[e]).collect();
             check_values(input, &active)?;
         }
         self.active.resize(n, false);
         self.k.resize(n, 0.0);
         self.edge_volume.resize(n, 0.0);
-        self.length.clear();
-        self.length.extend_from_slice(input.edge_length);
+        self.length.resize(n, 0.0);
+        for &e in &self.active_edges {
+            let e = e as usize;
+            self.active[e] = false;
+            self.k[e] = 0.0;
+            self.edge_volume[e] = 0.0;
+            self.length[e] = 0.0;
+        }
+        self.active_edges.clear();
+        self.active_edges
+            .extend((0..n as u32).filter(|&e| self.fixed[e as usize] | input.broken[e as usize]));
         // The heads depend on the fixed node heights only: computed once.
         if self.head.len() != n {
             self.head.clear();
@@ -100,34 +131,35 @@ impl NetworkState {
                 params.gravity_head(topo.cell_y[ca as usize], topo.cell_y[cb as usize])
             }));
         }
-        // One pass over all edges (this runs every sync window, and most joints of a large mesh
-        // are intact): activity, and permeability and volume, which are read on wet (hence
-        // active) edges only.
+        // Permeability, volume and length are read on wet (hence active) edges only.
         let d0 = params.initial_aperture;
-        for e in 0..n {
-            let active = active_at(e);
-            self.active[e] = active;
-            if active {
-                let (a, b) = (input.aperture_start[e], input.aperture_end[e]);
-                let l = input.edge_length[e];
-                self.k[e] = params.conductance(a, b, l);
-                self.edge_volume[e] = 0.5 * (a.max(d0) + b.max(d0)) * l;
-            } else {
-                self.k[e] = 0.0;
-                self.edge_volume[e] = 0.0;
-            }
+        for &e in &self.active_edges {
+            let e = e as usize;
+            let (a, b) = (input.aperture_start[e], input.aperture_end[e]);
+            let l = input.edge_length[e];
+            self.active[e] = true;
+            self.k[e] = params.conductance(a, b, l);
+            self.edge_volume[e] = 0.5 * (a.max(d0) + b.max(d0)) * l;
+            self.length[e] = l;
         }
         self.flood(topo, bc_cells);
-        self.volume.clear();
+        // Cells that were wet or are now, with the hole and boundary cells, are the only ones
+        // with a volume.
         self.volume.resize(topo.n_cells, 0.0);
+        for &c in self.last_wet_cells.iter().chain(&self.wet_cells) {
+            self.volume[c as usize] = 0.0;
+        }
+        for &c in bc_cells.iter().chain(&self.hole_cells) {
+            self.volume[c as usize] = 0.0;
+        }
         for &e in &self.wet_edges {
             let [a, b] = topo.edge_cells[e as usize];
             let half = 0.5 * self.edge_volume[e as usize];
             self.volume[a as usize] += half;
             self.volume[b as usize] += half;
         }
-        for (c, area) in hole_area.iter().enumerate() {
-            self.volume[c] += area;
+        for &c in &self.hole_cells {
+            self.volume[c as usize] += hole_area[c as usize];
         }
         for &c in bc_cells {
             let c = c as usize;
@@ -152,7 +184,8 @@ impl NetworkState {
         // Checked against the edges open at the start: an edge that broke during the window
         // has no length there (and keeps its current conductance).
         check_values(start, start.broken)?;
-        for e in (0..self.active.len()).filter(|&e| self.active[e]) {
+        for &e in &self.active_edges {
+            let e = e as usize;
             let l = start.edge_length[e];
             if l > 0.0 {
                 let k0 = params.conductance(start.aperture_start[e], start.aperture_end[e], l);
@@ -162,14 +195,21 @@ impl NetworkState {
         Ok(())
     }
 
-    /// Marks the wet network: breadth-first from the boundary cells over active edges.
+    /// Marks the wet network: breadth-first from the boundary cells over active edges. Only
+    /// the flags of the last wet network are cleared.
     fn flood(&mut self, topo: &Topology, roots: &[u32]) {
-        let n_edges = self.active.len();
-        self.wet.clear();
-        self.wet.resize(n_edges, false);
-        self.cell_wet.clear();
+        self.wet.resize(self.active.len(), false);
         self.cell_wet.resize(topo.n_cells, false);
-        let mut queue: Vec<u32> = vec![];
+        for &e in &self.wet_edges {
+            self.wet[e as usize] = false;
+        }
+        for &c in &self.wet_cells {
+            self.cell_wet[c as usize] = false;
+        }
+        std::mem::swap(&mut self.last_wet_cells, &mut self.wet_cells);
+        self.wet_edges.clear();
+        let queue = &mut self.wet_cells;
+        queue.clear();
         for &c in roots {
             if !self.cell_wet[c as usize] {
                 self.cell_wet[c as usize] = true;
@@ -185,6 +225,7 @@ impl NetworkState {
                     continue;
                 }
                 self.wet[e as usize] = true;
+                self.wet_edges.push(e);
                 let o = topo.other(e as usize, c);
                 if !self.cell_wet[o as usize] {
                     self.cell_wet[o as usize] = true;
@@ -192,9 +233,9 @@ impl NetworkState {
                 }
             }
         }
-        self.wet_edges.clear();
-        self.wet_edges
-            .extend((0..n_edges as u32).filter(|&e| self.wet[e as usize]));
+        // Ascending, as the hot loops and the sums over them expect.
+        self.wet_edges.sort_unstable();
+        self.wet_cells.sort_unstable();
     }
 }
 

@@ -177,9 +177,7 @@ impl FluidSolver {
         );
         self.geom = geom;
         r?;
-        self.wet_cells.clear();
-        self.wet_cells
-            .extend((0..self.topo.n_cells as u32).filter(|&c| self.geom.cell_wet[c as usize]));
+        self.wet_cells.clone_from(&self.geom.wet_cells);
         self.geometry_changed = true;
         Ok(())
     }

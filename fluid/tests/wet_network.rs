@@ -4,8 +4,7 @@ use fdem_fluid::{rigid_apertures, FluidSolver};
 use fdem_scene::network::EdgeKind;
 use fdem_scene::{parse, Model};
 
-#[test]
-fn broken_joints_join_only_when_connected() {
+fn model() -> Model {
     let text = r#"
 [domain]
 width = 1.0
@@ -35,7 +34,12 @@ initial_saturation = 1.0
 point = [0.0, 0.5]
 pressure = 1.0e6
 "#;
-    let m = Model::build(parse("wet.toml", text.to_string()).unwrap()).unwrap();
+    Model::build(parse("wet.toml", text.to_string()).unwrap()).unwrap()
+}
+
+#[test]
+fn broken_joints_join_only_when_connected() {
+    let m = model();
     let net = &m.network;
     let mut s = FluidSolver::new(&m).unwrap();
     let ap = rigid_apertures(&m);
@@ -101,4 +105,61 @@ pressure = 1.0e6
             "pressure must reach the newly wet node"
         );
     }
+}
+
+/// The geometry update works over the edges and cells that are or were active or wet
+/// (network_state.rs): after a sequence of apertures — joints breaking, then fewer broken, as
+/// when a window is run again from its start — a solver holds, bit for bit, what a fresh one
+/// given only the last apertures holds, and its next window gives the same pressures.
+#[test]
+fn geometry_after_other_apertures_is_that_of_a_fresh_solver() {
+    let m = model();
+    let ap = rigid_apertures(&m);
+    let joint = |e: usize| matches!(m.network.edge_kind[e], EdgeKind::Joint { .. });
+    let set = |every: usize, open: f64| {
+        let n = m.network.n_edges();
+        let broken: Vec<bool> = (0..n)
+            .map(|e| ap.broken[e] || (joint(e) && e % every == 0))
+            .collect();
+        let a: Vec<f64> = (0..n)
+            .map(|e| {
+                if broken[e] {
+                    open * (1.0 + (e % 5) as f64)
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        (a.clone(), a, broken)
+    };
+    let mut again = FluidSolver::new(&m).unwrap();
+    for (every, open) in [(2, 2e-5), (3, 1e-5), (5, 3e-5)] {
+        let (a0, a1, b) = set(every, open);
+        again.set_apertures(&a0, &a1, &ap.length, &b).unwrap();
+    }
+    let (a0, a1, b) = set(5, 3e-5);
+    let mut fresh = FluidSolver::new(&m).unwrap();
+    fresh.set_apertures(&a0, &a1, &ap.length, &b).unwrap();
+    let wet = fresh.edge_wet().iter().filter(|&&w| w).count();
+    let preset = ap.broken.iter().filter(|&&w| w).count();
+    assert!(wet > preset, "{wet} wet edges: the broken joints must join");
+    assert_eq!(again.edge_wet(), fresh.edge_wet());
+    let bits = |v: Vec<f64>| v.into_iter().map(f64::to_bits).collect::<Vec<_>>();
+    assert_eq!(bits(again.fluid_stiffness()), bits(fresh.fluid_stiffness()));
+    for s in [&mut again, &mut fresh] {
+        s.advance(0.0, 0.01).unwrap();
+    }
+    assert_eq!(
+        bits(again.pressure().to_vec()),
+        bits(fresh.pressure().to_vec())
+    );
+    assert_eq!(
+        again.stored_volume().to_bits(),
+        fresh.stored_volume().to_bits()
+    );
+    assert_eq!(
+        again.wetted_length().to_bits(),
+        fresh.wetted_length().to_bits()
+    );
+    assert!(fresh.pressure().iter().filter(|&&p| p > 0.0).count() > 2);
 }
