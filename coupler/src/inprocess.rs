@@ -4,7 +4,7 @@
 use crate::participant::{Diagnostics, Exchange, Participant, Role, Window};
 use fdem_fluid::FluidSolver;
 use fdem_scene::{Error, Model, Network, Result};
-use fdem_solid::coupled_step::{ExchangeView, StepRule};
+use fdem_solid::coupled_step::{ExchangeView, FaceStiffening, StepRule};
 use fdem_solid::output::Progress;
 use fdem_solid::{Apertures, SolidSolver};
 use std::path::{Path, PathBuf};
@@ -15,6 +15,8 @@ pub struct SolidParticipant {
     network: Network,
     /// `[solid] dt` and the fluid's pressure stiffening (DESIGN §7).
     rule: StepRule,
+    /// The fluid's stiffening of the faces, kept between windows.
+    faces: FaceStiffening,
     apertures: Apertures,
     writer: Option<fdem_solid::output::Writer>,
     /// Field outputs of the run before a restart, continued by the first [`Self::write_fields`].
@@ -34,6 +36,7 @@ impl SolidParticipant {
             solver,
             network: model.network.clone(),
             rule: StepRule::from_scene(scene),
+            faces: FaceStiffening::default(),
             apertures: Apertures::default(),
             writer: None,
             resumed_output: None,
@@ -63,7 +66,9 @@ impl Participant for SolidParticipant {
             broken: &ex.broken,
             pressure: &ex.pressure,
         };
-        let dt = self.rule.step(&mut self.solver, &self.network, &view)?;
+        let dt = self
+            .rule
+            .step(&mut self.solver, &self.network, &view, &mut self.faces)?;
         if dt != self.solver.dt() {
             self.solver.set_dt(dt)?;
         }

@@ -29,6 +29,9 @@ pub struct FaceStiffening {
     pub c: Vec<f64>,
     /// The saturated joint edges: (network edge, length m, mean opening m).
     pub wet: Vec<(u32, f64, f64)>,
+    /// Per network node [L, G, V] (m, m, m²), and the nodes where they are not zero.
+    sums: Vec<[f64; 3]>,
+    touched: Vec<u32>,
 }
 
 /// The step rule of a scene: `[solid] dt` (fixed or automatic with `dt_safety`) and the fluid's
@@ -75,30 +78,56 @@ impl StepRule {
     /// [`Self::fluid_stiffness`] together with what the per-FDEM-node bound
     /// ([`SolidSolver::critical_step_faces`]) needs.
     pub fn face_stiffening(&self, network: &Network, ex: &ExchangeView) -> FaceStiffening {
+        let mut out = FaceStiffening::default();
+        self.face_stiffening_into(network, ex, &mut out);
+        out
+    }
+
+    /// [`Self::face_stiffening`] into `out`, an empty one or one last filled for this network:
+    /// this runs every sync window, so only the nodes of the last saturated edges are cleared.
+    pub fn face_stiffening_into(
+        &self,
+        network: &Network,
+        ex: &ExchangeView,
+        out: &mut FaceStiffening,
+    ) {
         let n = network.n_nodes();
-        let mut out = FaceStiffening {
-            k: vec![0.0; n],
-            c: vec![0.0; n],
-            wet: vec![],
-        };
+        if out.k.len() != n {
+            *out = FaceStiffening {
+                k: vec![0.0; n],
+                c: vec![0.0; n],
+                ..Default::default()
+            };
+            out.sums = vec![[0.0; 3]; n];
+        }
+        for &i in &out.touched {
+            out.k[i as usize] = 0.0;
+            out.c[i as usize] = 0.0;
+            out.sums[i as usize] = [0.0; 3];
+        }
+        out.touched.clear();
+        out.wet.clear();
         let Some((kw, d0)) = self.fluid else {
-            return out;
+            return;
         };
-        // Per node: L (half the wet length), G (the wet joint edges' length), V (half volume).
-        let (mut len, mut joint_len, mut vol) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        for (e, &[a, b]) in network.edge_nodes.iter().enumerate() {
-            let (a, b) = (a as usize, b as usize);
-            if !ex.broken[e] || ex.pressure[a] <= 0.0 || ex.pressure[b] <= 0.0 {
+        // Per node [L (half the wet length), G (the wet joint edges' length), V (half volume)].
+        for e in (0..network.n_edges()).filter(|&e| ex.broken[e]) {
+            let [a, b] = network.edge_nodes[e];
+            if ex.pressure[a as usize] <= 0.0 || ex.pressure[b as usize] <= 0.0 {
                 continue;
             }
             let l = ex.edge_length[e];
             let v = 0.5 * (ex.aperture_start[e].max(d0) + ex.aperture_end[e].max(d0)) * l;
             let joint = matches!(network.edge_kind[e], EdgeKind::Joint { .. });
             for i in [a, b] {
-                len[i] += 0.5 * l;
-                vol[i] += 0.5 * v;
+                let sum = &mut out.sums[i as usize];
+                if sum[2] == 0.0 {
+                    out.touched.push(i);
+                }
+                sum[0] += 0.5 * l;
+                sum[2] += 0.5 * v;
                 if joint {
-                    joint_len[i] += l;
+                    sum[1] += l;
                 }
             }
             if joint {
@@ -106,32 +135,39 @@ impl StepRule {
                 out.wet.push((e as u32, l, delta));
             }
         }
-        for i in 0..n {
-            if vol[i] > 0.0 {
-                out.k[i] = kw * len[i] * len[i] / vol[i];
-                out.c[i] = kw * joint_len[i] / vol[i];
+        for &i in &out.touched {
+            let [len, joint_len, vol] = out.sums[i as usize];
+            if vol > 0.0 {
+                out.k[i as usize] = kw * len * len / vol;
+                out.c[i as usize] = kw * joint_len / vol;
             }
         }
-        out
     }
 
     /// The step for the next window, s: the fixed `[solid] dt` (refused above the coupled
     /// critical step) or safety × the coupled critical step, after the selective mass scaling
     /// of `[solid] mass_scaling` (if any) for this window's fluid stiffness.
+    /// `faces` keeps the fluid's stiffening between windows ([`Self::face_stiffening_into`]).
     pub fn step(
         &self,
         solver: &mut SolidSolver,
         network: &Network,
         ex: &ExchangeView,
+        faces: &mut FaceStiffening,
     ) -> Result<f64> {
-        let f = self.checked_stiffness(network, ex)?;
+        self.checked_stiffness(network, ex, faces)?;
         if self.mass_scaling > 0.0 {
-            solver.scale_face_masses(&f.k, self.mass_scaling)?;
+            solver.scale_face_masses(&faces.k, self.mass_scaling)?;
         }
-        self.step_for(solver, &f)
+        self.step_for(solver, faces)
     }
 
-    fn checked_stiffness(&self, network: &Network, ex: &ExchangeView) -> Result<FaceStiffening> {
+    fn checked_stiffness(
+        &self,
+        network: &Network,
+        ex: &ExchangeView,
+        faces: &mut FaceStiffening,
+    ) -> Result<()> {
         for (name, n, want) in [
             ("aperture_start", ex.aperture_start.len(), network.n_edges()),
             ("aperture_end", ex.aperture_end.len(), network.n_edges()),
@@ -145,7 +181,8 @@ impl StepRule {
                 )));
             }
         }
-        Ok(self.face_stiffening(network, ex))
+        self.face_stiffening_into(network, ex, faces);
+        Ok(())
     }
 
     fn step_for(&self, solver: &SolidSolver, f: &FaceStiffening) -> Result<f64> {

@@ -20,7 +20,7 @@
 use crate::vars::{var, Causality, Dim, Kind, Var};
 use crate::{Inputs, Model};
 use fdem_scene::Network;
-use fdem_solid::coupled_step::{ExchangeView, StepRule};
+use fdem_solid::coupled_step::{ExchangeView, FaceStiffening, StepRule};
 use fdem_solid::{Apertures, Snapshot, SolidSolver};
 
 pub const VR_PRESSURE: u32 = 10;
@@ -144,6 +144,8 @@ pub struct SolidModel {
     solver: SolidSolver,
     network: Network,
     rule: StepRule,
+    /// The fluid's stiffening of the faces, kept between windows.
+    faces: FaceStiffening,
     apertures: Apertures,
     /// `edge_length` as exchanged (0 on intact joints).
     length: Vec<f64>,
@@ -174,7 +176,7 @@ impl SolidModel {
             pressure: inputs.f64(VR_PRESSURE),
         };
         self.rule
-            .step(&mut self.solver, &self.network, &view)
+            .step(&mut self.solver, &self.network, &view, &mut self.faces)
             .map_err(|e| e.to_string())
     }
 }
@@ -197,6 +199,7 @@ impl Model for SolidModel {
         let mut m = SolidModel {
             solver,
             rule: StepRule::from_scene(scene),
+            faces: FaceStiffening::default(),
             network: model.network,
             apertures: Apertures::default(),
             length: vec![],
