@@ -15,7 +15,7 @@ pub fn cases() -> Vec<Case> {
     vec![
         Case {
             name: "fmu-overhead",
-            about: "§6.1 scene, 1000 solid steps at k = 1 and k = 10: coupling-loop time with solid.fmu + fluid.fmu against in-process (best of 3, interleaved)",
+            about: "§6.1 scene (with fluid_bound = \"vertex\"), 1000 solid steps at k = 1 and k = 10: coupling-loop time with solid.fmu + fluid.fmu against in-process (best of 3, interleaved)",
             run: fmu_overhead,
         },
         Case {
@@ -51,9 +51,21 @@ fn loop_s(s: &RunSummary) -> f64 {
     s.wall_split.solid_s + s.wall_split.fluid_s + s.wall_split.exchange_s
 }
 
+/// A copy of `scene` in `dir` with the vertex bound on the fluid's stiffening of the faces:
+/// the §6.1 scene's `fluid_bound = "faces"` holds only at one step per window
+/// (docs/coupling.md), and both windows are timed at the same steps.
+fn vertex_scene(scene: &Path, dir: &Path) -> Result<PathBuf> {
+    let text = std::fs::read_to_string(scene).map_err(|e| Error::io(scene, e))?;
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let out = dir.join(scene.file_name().unwrap_or_default());
+    let text = text.replace("fluid_bound = \"faces\"", "fluid_bound = \"vertex\"");
+    std::fs::write(&out, text).map_err(|e| Error::io(&out, e))?;
+    Ok(out)
+}
+
 fn fmu_overhead(opts: &CaseOptions) -> Result<Report> {
-    let scene = opts.scenes_dir.join(SCENE);
     let dir = opts.out_dir.join("fmu-overhead");
+    let scene = vertex_scene(&opts.scenes_dir.join(SCENE), &dir)?;
     let package_s = package(&scene, &dir.join("fmus"))?;
     let mut rows = vec![];
     let mut all_identical = true;

@@ -45,7 +45,7 @@ use crate::kgd::{self, Problem};
 use crate::scheme::Coupler;
 use fdem_plot::{save_png, Plot, Series, Style};
 use fdem_scene::report::{CaseOptions, Report, Row};
-use fdem_scene::scene::{Acceleration, CouplingScheme};
+use fdem_scene::scene::{Acceleration, CouplingScheme, FluidBound};
 use fdem_scene::{Error, Model, Result};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -202,6 +202,19 @@ fn setup(path: &Path) -> Result<Setup> {
         notes.push(format!(
             "{name}: started saturated (fluid.initial_saturation = 1): from dry, the wells fill first ({}), the pressure stays 0 and the coupling has nothing to do",
             fill_time(&loaded.scene)
+        ));
+    }
+    // One step rule for every variant of the curve: the per-FDEM-node bound holds only at
+    // Gauss–Seidel k = 1 (docs/coupling.md), and the variants are compared at equal steps.
+    if let Some(so) = loaded
+        .scene
+        .solid
+        .as_mut()
+        .filter(|so| so.fluid_bound != FluidBound::Vertex)
+    {
+        so.fluid_bound = FluidBound::Vertex;
+        notes.push(format!(
+            "{name}: solid.fluid_bound = \"vertex\" for every variant (the scene's \"faces\" bound holds only at Gauss–Seidel k = 1)"
         ));
     }
     let model = Model::build(loaded)?;

@@ -48,6 +48,8 @@ pub struct NetworkState {
     fixed: Vec<bool>,
     /// Cells with a hole area.
     hole_cells: Vec<u32>,
+    /// `fixed` and `hole_cells` are filled (once: kinds and holes do not change).
+    cached: bool,
     /// Volume of each cell, m²: half the volume of its wet edges (paper §3.3), plus the hole's
     /// area for a hole cell; a boundary cell without any wet edge gets half the volume of its
     /// incident edges at δ₀ so that an injection always has somewhere to go.
@@ -82,7 +84,8 @@ impl NetworkState {
     ) -> Result<()> {
         let n = kinds.len();
         check_sizes(input, n)?;
-        if self.fixed.len() != n {
+        if !self.cached || self.fixed.len() != n {
+            self.cached = true;
             self.fixed = kinds
                 .iter()
                 .map(|k| match k {

@@ -212,8 +212,8 @@ pub struct Solid {
     /// stays at least this fraction of the solid's own; 0 = off, else in (0, 1).
     #[serde(default)]
     pub mass_scaling: f64,
-    /// How `dt = "auto"` bounds the stiffness the pressurised fluid adds to the fracture faces
-    /// in a coupled run (DESIGN §7).
+    /// How the coupled critical step bounds the stiffness the pressurised fluid adds to the
+    /// fracture faces (DESIGN §7): it sets `dt = "auto"` and refuses a larger fixed `dt`.
     #[serde(default)]
     pub fluid_bound: FluidBound,
     /// Gravitational acceleration [g_x, g_y] acting on the rock, m/s² (e.g. [0, -9.81]).

@@ -29,7 +29,8 @@ pub struct FaceStiffening {
     pub c: Vec<f64>,
     /// The saturated joint edges: (network edge, length m, mean opening m).
     pub wet: Vec<(u32, f64, f64)>,
-    /// Per network node [L, G, V] (m, m, m²), and the nodes where they are not zero.
+    /// Per network node [L, G, V] (m, m, m²), and the nodes the last fill reached (cleared
+    /// before the next; may repeat a node whose edges have no volume).
     sums: Vec<[f64; 3]>,
     touched: Vec<u32>,
 }
@@ -131,7 +132,9 @@ impl StepRule {
                 }
             }
             if joint {
-                let delta = 0.5 * (ex.aperture_start[e] + ex.aperture_end[e]);
+                // The solid sends openings ≥ 0; a foreign participant might not, and the
+                // Gershgorin row needs |δ|.
+                let delta = (0.5 * (ex.aperture_start[e] + ex.aperture_end[e])).max(0.0);
                 out.wet.push((e as u32, l, delta));
             }
         }
@@ -192,7 +195,11 @@ impl StepRule {
         };
         match self.fixed_dt {
             Some(dt) if dt > critical => Err(Error::Other(format!(
-                "solid.dt = {dt:e} s exceeds the coupled critical step {critical:e} s: the pressurised fluid stiffens the fracture faces (k_f = K_w L²/V, DESIGN §7) and the explicit solid would diverge. Cure: solid.dt = \"auto\", a smaller fixed dt, or implicit coupling"
+                "solid.dt = {dt:e} s exceeds the coupled critical step {critical:e} s: the pressurised fluid stiffens the fracture faces (k_f = K_w L²/V, DESIGN §7; solid.fluid_bound = \"{}\") and the explicit solid would diverge. Cure: solid.dt = \"auto\" or a smaller fixed dt",
+                match self.bound {
+                    FluidBound::Vertex => "vertex",
+                    FluidBound::Faces => "faces",
+                }
             ))),
             Some(dt) => Ok(dt),
             None => Ok(self.safety * critical),

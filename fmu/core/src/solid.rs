@@ -19,6 +19,7 @@
 
 use crate::vars::{var, Causality, Dim, Kind, Var};
 use crate::{Inputs, Model};
+use fdem_scene::scene::FluidBound;
 use fdem_scene::Network;
 use fdem_solid::coupled_step::{ExchangeView, FaceStiffening, StepRule};
 use fdem_solid::{Apertures, Snapshot, SolidSolver};
@@ -222,6 +223,11 @@ impl Model for SolidModel {
         if !(n >= 1.0 && (n * dt - h).abs() <= 1e-6 * h) {
             return Err(format!(
                 "communicationStepSize {h:e} s is not a whole number of solid steps dt = {dt:e} s (read the output dt before each doStep and step k·dt)"
+            ));
+        }
+        if n > 1.0 && self.rule.fluid.is_some() && self.rule.bound == FluidBound::Faces {
+            return Err(format!(
+                "communicationStepSize {h:e} s spans {n} solid steps, but the scene's solid.fluid_bound = \"faces\" holds only where the pressure follows every solid step (docs/coupling.md). Cure: one solid step per doStep (communicationStepSize = dt), or fluid_bound = \"vertex\" in the scene"
             ));
         }
         if dt != self.solver.dt() {

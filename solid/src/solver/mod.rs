@@ -259,9 +259,10 @@ impl SolidSolver {
                 continue;
             }
             let (c0, c1) = (c[v0 as usize], c[v1 as usize]);
-            if !(c0.is_finite() && c1.is_finite() && c0 >= 0.0 && c1 >= 0.0) {
+            let ok = |v: f64| v.is_finite() && v >= 0.0;
+            if !(ok(c0) && ok(c1) && ok(l) && ok(delta)) {
                 return Err(Error::Other(format!(
-                    "face stiffness at the ends of edge {j} must be finite and ≥ 0, got {c0}, {c1}"
+                    "face stiffness of edge {j}: the stiffness at its ends, its length and its opening must be finite and ≥ 0, got {c0}, {c1}, {l} m, {delta} m"
                 )));
             }
             let shear = 0.25 * (c0 + c1) * delta;
@@ -284,7 +285,9 @@ impl SolidSolver {
     /// Selective mass scaling (`[solid] mass_scaling`): the FDEM nodes of every network node i
     /// with an extra face stiffness `k[i]` > 0 (N/m, e.g. the fluid's k_f) get the mass
     /// max(m, 2 kᵢ / ((1/f² − 1) ω²)), ω the solid's highest frequency, so that
-    /// [`Self::critical_step_with`] stays at least `f` × the solid's own critical step; every
+    /// [`Self::critical_step_with`] stays at least `f` × the solid's own critical step (the
+    /// masses are sized by the vertex bound; [`Self::critical_step_faces`] may come out a few
+    /// per cent below that on a continuum mesh, where it is ≈ the vertex bound); every
     /// other node has its own mass again. Only the inertia (and the damping force ξ m v) of
     /// those nodes changes; the kinetic energy reported stays that of the true masses. `f` in
     /// (0, 1).
@@ -321,7 +324,8 @@ impl SolidSolver {
     }
 
     /// Changes the time step, s; it must not exceed the solid's critical step (for a coupled
-    /// step including fluid stiffness use [`Self::critical_step_with`]).
+    /// step including fluid stiffness use [`Self::critical_step_with`] or
+    /// [`Self::critical_step_faces`]).
     pub fn set_dt(&mut self, dt: f64) -> Result<()> {
         if !(dt > 0.0 && dt <= self.critical.dt) {
             return Err(Error::Other(format!(
