@@ -167,10 +167,10 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
         scene: &opts.scene,
         network: &network_path,
     };
+    let sync_steps = opts.sync_steps.unwrap_or(scene.coupling.sync_steps);
     // Before any participant (process, FMU) is started: `--sync-steps` may rule out the bound.
     if let (Some(so), Some(_)) = (&scene.solid, &scene.fluid) {
-        let k = opts.sync_steps.unwrap_or(scene.coupling.sync_steps);
-        if let Some(why) = so.fluid_bound.refusal(&scene.coupling, k) {
+        if let Some(why) = so.fluid_bound.refusal(&scene.coupling, sync_steps) {
             return Err(model.scene.error("solid.fluid_bound", why));
         }
     }
@@ -186,7 +186,6 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
         (Some(_), b) => Some(participant(Role::Fluid, b, &model, &files, opts.threads)?),
     };
     let coupling = &scene.coupling;
-    let sync_steps = opts.sync_steps.unwrap_or(coupling.sync_steps);
     let kw = scene.fluid.as_ref().map(|f| f.bulk_modulus).unwrap_or(0.0);
     let sizes = (model.network.n_edges(), model.network.n_nodes());
     let mut c = Coupler::new(solid, fluid, coupling.scheme, sync_steps, sizes, kw)?;

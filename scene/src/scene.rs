@@ -169,6 +169,14 @@ pub enum FluidBound {
 }
 
 impl FluidBound {
+    /// The bound's name in a scene file.
+    pub fn name(self) -> &'static str {
+        match self {
+            FluidBound::Vertex => "vertex",
+            FluidBound::Faces => "faces",
+        }
+    }
+
     /// Why this bound cannot set the step of a run with this coupling and `sync_steps` solid
     /// steps per window (the scene's or the command line's), if it cannot.
     pub fn refusal(self, coupling: &Coupling, sync_steps: u64) -> Option<String> {

@@ -196,10 +196,7 @@ impl StepRule {
         match self.fixed_dt {
             Some(dt) if dt > critical => Err(Error::Other(format!(
                 "solid.dt = {dt:e} s exceeds the coupled critical step {critical:e} s: the pressurised fluid stiffens the fracture faces (k_f = K_w L²/V, DESIGN §7; solid.fluid_bound = \"{}\") and the explicit solid would diverge. Cure: solid.dt = \"auto\" or a smaller fixed dt",
-                match self.bound {
-                    FluidBound::Vertex => "vertex",
-                    FluidBound::Faces => "faces",
-                }
+                self.bound.name()
             ))),
             Some(dt) => Ok(dt),
             None => Ok(self.safety * critical),
