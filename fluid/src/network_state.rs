@@ -48,8 +48,6 @@ pub struct NetworkState {
     fixed: Vec<bool>,
     /// Cells with a hole area.
     hole_cells: Vec<u32>,
-    /// `fixed` and `hole_cells` are filled (once: kinds and holes do not change).
-    cached: bool,
     /// Volume of each cell, m²: half the volume of its wet edges (paper §3.3), plus the hole's
     /// area for a hole cell; a boundary cell without any wet edge gets half the volume of its
     /// incident edges at δ₀ so that an injection always has somewhere to go.
@@ -65,8 +63,28 @@ pub struct ApertureInput<'a> {
 }
 
 impl NetworkState {
+    /// An empty state for a network with these edge kinds and per-cell hole areas (m², 0 for
+    /// cells that are not a hole's): which edges are active whatever the solid says and which
+    /// cells hold a hole depend on the network alone.
+    pub fn new(kinds: &[EdgeKind], hole_area: &[f64]) -> NetworkState {
+        NetworkState {
+            fixed: kinds
+                .iter()
+                .map(|k| match k {
+                    EdgeKind::Well { .. } => true,
+                    EdgeKind::Joint { preset, .. } => *preset,
+                })
+                .collect(),
+            hole_cells: (0..hole_area.len() as u32)
+                .filter(|&c| hole_area[c as usize] != 0.0)
+                .collect(),
+            ..Default::default()
+        }
+    }
+
     /// Checks the arrays and rebuilds the state. `bc_cells` are the roots of the wet network,
-    /// `hole_area` the reservoir area of each hole cell (0 for other cells).
+    /// `hole_area` the reservoir area of each hole cell (0 for other cells), as given to
+    /// [`Self::new`].
     ///
     /// This runs every sync window on networks where most edges are intact joints: after one
     /// pass that checks the arrays and lists the active edges, the work is over the edges and
@@ -84,18 +102,11 @@ impl NetworkState {
     ) -> Result<()> {
         let n = kinds.len();
         check_sizes(input, n)?;
-        if !self.cached || self.fixed.len() != n {
-            self.cached = true;
-            self.fixed = kinds
-                .iter()
-                .map(|k| match k {
-                    EdgeKind::Well { .. } => true,
-                    EdgeKind::Joint { preset, .. } => *preset,
-                })
-                .collect();
-            self.hole_cells = (0..hole_area.len() as u32)
-                .filter(|&c| hole_area[c as usize] != 0.0)
-                .collect();
+        if self.fixed.len() != n {
+            return Err(Error::Other(format!(
+                "fluid geometry: the state was made for {} edges, the network has {n}",
+                self.fixed.len()
+            )));
         }
         // Checked before anything changes: rejected arrays leave the last geometry in place.
         // Branch-free, so that the pass over all edges stays a streaming one.

@@ -100,7 +100,7 @@ impl FluidSolver {
             options: Options::from_scene(scene),
             topo,
             bcs,
-            geom: NetworkState::default(),
+            geom: NetworkState::new(&network.edge_kind, &hole_area),
             state: FluidState {
                 time: 0.0,
                 m: vec![params.initial_saturation; n],
