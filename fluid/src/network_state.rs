@@ -82,32 +82,24 @@ impl NetworkState {
         }
     }
 
-    /// Checks the arrays and rebuilds the state. `bc_cells` are the roots of the wet network,
-    /// `hole_area` the reservoir area of each hole cell (0 for other cells), as given to
-    /// [`Self::new`].
+    /// Checks the arrays against the network of [`Self::new`] and rebuilds the state.
+    /// `bc_cells` are the roots of the wet network, `hole_area` the reservoir area of each hole
+    /// cell (0 for other cells), as given to [`Self::new`].
     ///
     /// This runs every sync window on networks where most edges are intact joints: after one
     /// pass that checks the arrays and lists the active edges, the work is over the edges and
     /// cells that are or were active or wet (the arrays hold what rebuilding them whole would).
-    #[allow(clippy::too_many_arguments)]
     pub fn update(
         &mut self,
         input: &ApertureInput,
-        kinds: &[EdgeKind],
         topo: &Topology,
         params: &Params,
         bc_cells: &[u32],
         hole_area: &[f64],
         rest_length: &[f64],
     ) -> Result<()> {
-        let n = kinds.len();
+        let n = self.fixed.len();
         check_sizes(input, n)?;
-        if self.fixed.len() != n {
-            return Err(Error::Other(format!(
-                "fluid geometry: the state was made for {} edges, the network has {n}",
-                self.fixed.len()
-            )));
-        }
         // Checked before anything changes: rejected arrays leave the last geometry in place.
         // Branch-free, so that the pass over all edges stays a streaming one.
         let finite = |a: &[f64]| a.iter().fold(true, |ok, v| ok & v.is_finite());

@@ -165,18 +165,14 @@ impl FluidSolver {
             edge_length,
             broken,
         };
-        let mut geom = std::mem::take(&mut self.geom);
-        let r = geom.update(
+        self.geom.update(
             &input,
-            &self.network.edge_kind,
             &self.topo,
             &self.params,
             &self.bc_cells,
             &self.hole_area,
             &self.network.edge_length,
-        );
-        self.geom = geom;
-        r?;
+        )?;
         self.wet_cells.clone_from(&self.geom.wet_cells);
         self.geometry_changed = true;
         Ok(())
