@@ -52,6 +52,10 @@ pub struct TipPath {
     pub points: Vec<[f64; 2]>,
     pub s: Vec<f64>,
     pub deviation: Vec<f64>,
+    /// `[time s, arc length m]` at the end of every window in which the path's length changed
+    /// (the length against time; [`fastest_growth`] takes the tip speed from it).
+    #[serde(default)]
+    pub growth: Vec<[f64; 2]>,
 }
 
 /// The fracture measurements of a run (`summary.json` → `fractures`).
@@ -163,6 +167,7 @@ impl PathTracker {
                     points: vec![tip],
                     s: vec![0.0],
                     deviation: vec![0.0],
+                    growth: vec![],
                 })
                 .collect(),
             propagation_start: None,
@@ -208,7 +213,11 @@ impl PathTracker {
                 .iter()
                 .map(|p| dir[0] * (p[1] - tip[1]) - dir[1] * (p[0] - tip[0]))
                 .collect();
-            r.length = *r.s.last().unwrap_or(&0.0);
+            let length = *r.s.last().unwrap_or(&0.0);
+            if length != r.length {
+                r.growth.push([time, length]);
+            }
+            r.length = length;
             r.end_deviation = *r.deviation.last().unwrap_or(&0.0);
             r.max_deviation =
                 r.deviation
@@ -303,6 +312,66 @@ impl PathTracker {
         f.sort_by(|a, b| b.total_cmp(a));
         f
     }
+}
+
+/// The fastest growth of any path: its arc length's rate of change, m/s, averaged over at
+/// least `averaging` s of simulated time and at least [`SPEED_SEGMENTS`] of the path's
+/// segments (a joint breaks in one step, so the rate between two windows, or over one joint,
+/// says nothing), with the tip and the time at the end of that interval.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TipSpeed {
+    /// Index into [`FractureReport::tips`].
+    pub tip: usize,
+    /// m/s; more than the rock's Rayleigh speed means the path jumped (it was re-traced
+    /// through a zone that broke at once), not that a tip ran that fast.
+    pub speed: f64,
+    /// End of the interval, s.
+    pub time: f64,
+    pub averaging: f64,
+    /// The rock's Rayleigh-wave speed, m/s, and `speed` as a fraction of it. A hydraulic
+    /// fracture is quasi-static only far below 1; a time-scaled scene multiplies it by its α.
+    pub rayleigh_speed: f64,
+    pub fraction: f64,
+}
+
+/// The least growth, in mean segment lengths of the path, that a [`TipSpeed`] averages over.
+pub const SPEED_SEGMENTS: f64 = 4.0;
+
+/// [`TipSpeed`] over the paths' `growth` records, `None` if no path grew for `averaging` s and
+/// [`SPEED_SEGMENTS`] segments.
+pub fn fastest_growth(tips: &[TipPath], averaging: f64, rayleigh_speed: f64) -> Option<TipSpeed> {
+    let mut best: Option<TipSpeed> = None;
+    for (k, tip) in tips.iter().enumerate() {
+        let g = &tip.growth;
+        let segments = tip.points.len().saturating_sub(1).max(1) as f64;
+        let least = SPEED_SEGMENTS * tip.length / segments;
+        let enough =
+            |i: usize, j: usize| g[j][0] - g[i][0] >= averaging && g[j][1] - g[i][1] >= least;
+        let mut i = 0;
+        for j in 1..g.len() {
+            // The latest record far enough before record j in time and in length (the pointer
+            // only moves forward: a path that shortened is measured from an earlier record).
+            while i + 1 < j && enough(i + 1, j) {
+                i += 1;
+            }
+            let dt = g[j][0] - g[i][0];
+            if !enough(i, j) || dt <= 0.0 {
+                continue;
+            }
+            let speed = (g[j][1] - g[i][1]) / dt;
+            if best.is_none_or(|b| speed > b.speed) {
+                best = Some(TipSpeed {
+                    tip: k,
+                    speed,
+                    time: g[j][0],
+                    averaging,
+                    rayleigh_speed,
+                    fraction: speed / rayleigh_speed,
+                });
+            }
+        }
+    }
+    best
 }
 
 /// FNV-1a over the indices of the open edges (0 is never produced for a non-empty set in
@@ -511,4 +580,65 @@ fn arc_lengths(points: &[[f64; 2]]) -> Vec<f64> {
 
 fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A path of `segments` segments that grew as `growth` says.
+    fn tip_growing(growth: Vec<[f64; 2]>, segments: usize) -> TipPath {
+        TipPath {
+            fracture: 0,
+            tip: [0.0, 0.0],
+            direction: [0.0, 1.0],
+            start: None,
+            boundary: None,
+            length: growth.last().map_or(0.0, |g| g[1]),
+            end_deviation: 0.0,
+            max_deviation: 0.0,
+            chord_angle_deg: 0.0,
+            points: vec![[0.0; 2]; segments + 1],
+            s: vec![],
+            deviation: vec![],
+            growth,
+        }
+    }
+
+    #[test]
+    fn the_fastest_growth_is_averaged_over_the_given_time() {
+        // Tip 0 grows 0.01 m every 1e-4 s (100 m/s) in single-window jumps; tip 1 grows at
+        // 10 m/s, then jumps 1 m at t = 5e-3 s.
+        let steady = (1..=100)
+            .map(|i| [i as f64 * 1e-4, i as f64 * 0.01])
+            .collect();
+        let mut burst: Vec<[f64; 2]> = (1..=40)
+            .map(|i| [i as f64 * 1e-4, i as f64 * 1e-3])
+            .collect();
+        burst.push([5e-3, 1.04]);
+        let tips = [tip_growing(steady, 100), tip_growing(burst, 41)];
+        let slow = fastest_growth(&tips[..1], 1e-3, 1000.0).unwrap();
+        assert_eq!(slow.tip, 0);
+        assert!((slow.speed - 100.0).abs() < 1e-9, "{}", slow.speed);
+        assert!((slow.fraction - 0.1).abs() < 1e-12);
+        // The jump: 1 m over the 1e-3 s (from the record at 4e-3 s) before t = 5e-3 s.
+        let fast = fastest_growth(&tips, 1e-3, 1000.0).unwrap();
+        assert_eq!((fast.tip, fast.time), (1, 5e-3));
+        assert!(
+            (fast.speed - (1.04 - 0.04) / 1e-3).abs() < 1e-6,
+            "{}",
+            fast.speed
+        );
+        // A path that grew for less than the averaging time has no speed yet.
+        assert_eq!(fastest_growth(&tips, 0.1, 1000.0), None);
+        assert_eq!(
+            fastest_growth(&[tip_growing(vec![], 0)], 1e-3, 1000.0),
+            None
+        );
+        // Nor one that grew by less than four of its segments (0.04 m: one segment of 0.01 m).
+        let crawl = (1..=100)
+            .map(|i| [i as f64 * 1e-4, i as f64 * 1e-4])
+            .collect();
+        assert_eq!(fastest_growth(&[tip_growing(crawl, 1)], 1e-3, 1000.0), None);
+    }
 }

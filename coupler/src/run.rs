@@ -4,12 +4,13 @@
 
 use crate::backend::{participant, Backend, Files};
 use crate::checkpoint::{self, Checkpoint};
+use crate::kgd::closed_form::rayleigh_speed;
 use crate::log::{
     Diagnostics as LogDiagnostics, Event, EventKind, LogWriter, Residual, Timing, Topic,
     WriterOptions,
 };
 use crate::participant::{Exchange, Role, Window};
-use crate::paths::{FractureReport, PathTracker};
+use crate::paths::{fastest_growth, FractureReport, PathTracker, TipPath, TipSpeed};
 use crate::scheme::Coupler;
 use crate::stress_map::stress_png;
 use crate::tips::{fracture_tips, snapshot_png};
@@ -71,6 +72,9 @@ pub struct RunSummary {
     /// Paths grown from the preset fractures' tips, when propagation started, when the sample
     /// was cut (`coupler/src/paths.rs`).
     pub fractures: FractureReport,
+    /// The fastest growth of a fracture path, averaged over 1 % of the run's simulated time,
+    /// and its fraction of the rock's Rayleigh speed (`None` without a solid or growth).
+    pub tip_speed: Option<TipSpeed>,
     /// Implicit coupling: iterations over the run and per window (`None` for explicit schemes).
     pub coupling_iterations: Option<u64>,
     pub iterations_per_window: Option<f64>,
@@ -487,6 +491,17 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
         None => None,
     };
     c.finish()?;
+    let tip_speed = scene.solid.as_ref().and_then(|so| {
+        let averaging = 0.01 * end_time.unwrap_or(c.time);
+        let rayleigh = rayleigh_speed(so.young, so.poisson, so.density);
+        fastest_growth(&paths.report.tips, averaging, rayleigh)
+    });
+    if let Some(w) = tip_speed
+        .as_ref()
+        .and_then(|v| tip_speed_warning(v, &paths.report.tips))
+    {
+        eprintln!("fdem: warning: {w}");
+    }
     let d = c.diagnostics();
     let implicit = c.scheme == CouplingScheme::Implicit && c.fluid.is_some();
     let summary = RunSummary {
@@ -515,6 +530,7 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
         kinetic_energy: d.kinetic_energy,
         fracture_tips: fracture_tips(&model.network, &c.ex.broken),
         fractures: paths.report,
+        tip_speed,
         coupling_iterations: implicit.then_some(c.implicit.total),
         iterations_per_window: implicit.then(|| c.implicit.total as f64 / c.window.max(1) as f64),
         iqn_restarts: (implicit
@@ -530,6 +546,27 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
     let text = serde_json::to_string_pretty(&summary).map_err(|e| Error::Other(e.to_string()))?;
     std::fs::write(&path, text + "\n").map_err(|e| Error::io(&path, e))?;
     Ok(summary)
+}
+
+/// Fraction of the Rayleigh speed above which a run is warned that inertia shapes its
+/// fractures: the §6.2 scene's tips branch into fans of dry cracks from ≈ 0.2 c_R
+/// (docs/paper-cases.md), where a quasi-static hydraulic fracture runs at a fraction of 1 %.
+pub const TIP_SPEED_WARNING: f64 = 0.2;
+
+/// What a run's fastest path growth means, if it is fast enough to matter.
+pub fn tip_speed_warning(v: &TipSpeed, tips: &[TipPath]) -> Option<String> {
+    let [x, y] = tips.get(v.tip).map_or([f64::NAN; 2], |t| t.tip);
+    let head = format!(
+        "the path from the tip at ({x}, {y}) m grew at {:.0} m/s ({:.2} of the Rayleigh speed {:.0} m/s) over the {:.2e} s to t = {:.4e} s",
+        v.speed, v.fraction, v.rayleigh_speed, v.averaging, v.time
+    );
+    if v.fraction > 1.0 {
+        Some(format!("{head}: faster than any crack, so the path jumped through a zone that broke at once (fragmentation; see the maps); the paths from then on are not fracture paths"))
+    } else if v.fraction > TIP_SPEED_WARNING {
+        Some(format!("{head}: inertia shapes the fractures at this speed (tip branching, dry side cracks). If the scene scales time (a lower viscosity with a higher rate), scale less; else inject more slowly"))
+    } else {
+        None
+    }
 }
 
 /// Records a window's exchanged arrays and diagnostics.
@@ -652,5 +689,27 @@ impl Window {
             rerun: false,
             keep_breaks: false,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_fast_tip_is_warned_about_and_a_faster_than_sound_one_called_a_jump() {
+        let at = |fraction: f64| TipSpeed {
+            tip: 0,
+            speed: fraction * 2000.0,
+            time: 0.02,
+            averaging: 3e-4,
+            rayleigh_speed: 2000.0,
+            fraction,
+        };
+        assert_eq!(tip_speed_warning(&at(0.1), &[]), None);
+        let fast = tip_speed_warning(&at(0.3), &[]).unwrap();
+        assert!(fast.contains("0.30 of the Rayleigh speed") && fast.contains("scale less"));
+        let jump = tip_speed_warning(&at(1.5), &[]).unwrap();
+        assert!(jump.contains("jumped"), "{jump}");
     }
 }

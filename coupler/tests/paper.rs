@@ -232,7 +232,15 @@ fn one_well_fractures_grow_away_from_each_other() {
             "tip {}: moved {away} m away from the other fracture",
             tip["tip"]
         );
+        // The length-against-time record ends at the path's length, in time order.
+        let growth = tip["growth"].as_array().unwrap();
+        let last = growth.last().unwrap();
+        assert_eq!(f(&last[1]), f(&tip["length"]), "tip {}", tip["tip"]);
+        assert!(growth.windows(2).all(|g| f(&g[0][0]) < f(&g[1][0])));
     }
+    // Paths of four segments, each joint 0.44 m long breaking in ≈ 1 ms: too coarse for a tip
+    // speed over four segments (`paths::SPEED_SEGMENTS`), so none is given.
+    assert!(s["tip_speed"].is_null(), "{}", s["tip_speed"]);
 }
 
 /// §6.2 on a mesh of 0.2 m at the fractures (0.06 m in the shipped scene) and a 0.25 m zone, to
