@@ -244,7 +244,8 @@ fn one_well_fractures_grow_away_from_each_other() {
 }
 
 /// §6.2 on a mesh of 0.2 m at the fractures (0.06 m in the shipped scene) and a 0.25 m zone, to
-/// the shipped end (0.03 s ≡ 0.15 s unscaled). Wells at y = −2 m (fractures at x = −2.75 and
+/// 0.03 s ≡ 0.15 s unscaled (the shipped 0.02 s is where the full-size tips start to branch; on
+/// this mesh growth starts later, at ≈ 15 ms). Wells at y = −2 m (fractures at x = −2.75 and
 /// 1.25 m) and y = +2 m (x = −1.25 and 2.75 m): each fracture has a tip growing toward the
 /// other well (into the strip between the wells, where the fractures of the two wells overlap)
 /// and one growing away from it. The paper: the near fractures of different wells turn toward
@@ -259,6 +260,7 @@ fn two_wells_fractures_turn_toward_the_other_wells_and_away_from_their_own() {
         &[
             ("size_near = 0.06", "size_near = 0.2"),
             ("zone_size = 0.1\n", "zone_size = 0.25\n"),
+            ("end = 0.02\n", "end = 0.03\n"),
             (
                 "aperture = 0.01\ncased = true",
                 "aperture = 0.01\ncased = false",

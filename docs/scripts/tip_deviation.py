@@ -1,11 +1,14 @@
 """Deviation of the §6.1 tips from their straight paths, from each run's summary.json.
 
-usage: python3 tip_deviation.py RUN_DIR [RUN_DIR ...]   (needs numpy)
+usage: python3 tip_deviation.py RUN_DIR [RUN_DIR ...]          (needs numpy)
+       python3 tip_deviation.py --pool RUN_DIR [RUN_DIR ...]   (the runs' tips as one sample)
 
 Per run: the mean outward deviation (x − x_tip) · sign(x_tip), positive away from the other
 fracture, and the mean |x − x_tip|, at fixed arc lengths s over the tips that reach s (count in
 brackets); the mean over the tips of |end_deviation| / length and of |chord_angle_deg|; the
-slope (outward at 6 m − at 3 m) / 3 m of each tip that reaches 6 m.
+slope (outward at 6 m − at 3 m) / 3 m of each tip that reaches 6 m. With --pool (runs of one
+case on different meshes): the same over the tips of all the runs, each mean ± its standard
+error (the standard deviation of the tips / √count).
 """
 import json
 import sys
@@ -21,11 +24,20 @@ def at(s, v, x):
 
 def mean(col):
     n = int(np.sum(~np.isnan(col)))
-    return f"{np.nanmean(col):.2f}({n})" if n else "-"
+    if not n:
+        return "-"
+    if not POOL:
+        return f"{np.nanmean(col):.2f}({n})"
+    err = np.nanstd(col, ddof=1) / np.sqrt(n) if n > 1 else np.nan
+    return f"{np.nanmean(col):.2f}±{err:.2f}({n})"
 
 
-for d in sys.argv[1:]:
-    tips = json.load(open(f"{d}/summary.json"))["fractures"]["tips"]
+POOL = sys.argv[1:2] == ["--pool"]
+dirs = sys.argv[2:] if POOL else sys.argv[1:]
+groups = [dirs] if POOL else [[d] for d in dirs]
+for group in groups:
+    d = " + ".join(group)
+    tips = [t for r in group for t in json.load(open(f"{r}/summary.json"))["fractures"]["tips"]]
     out, mag, ratio, chord, slope = [], [], [], [], []
     for t in tips:
         p, s = np.array(t["points"]).reshape(-1, 2), np.array(t["s"])
@@ -39,10 +51,11 @@ for d in sys.argv[1:]:
             slope.append((at(s, o, 6.0) - at(s, o, 3.0)) / 3.0)
     out, mag = np.array(out), np.array(mag)
     print(d)
-    print("  s, m              ", " ".join(f"{x:>8}" for x in S))
-    print("  mean outward, m   ", " ".join(f"{mean(out[:, i]):>8}" for i in range(len(S))))
-    print("  mean |dev|, m     ", " ".join(f"{mean(mag[:, i]):>8}" for i in range(len(S))))
+    w = 16 if POOL else 8
+    print("  s, m              ", " ".join(f"{x:>{w}}" for x in S))
+    print("  mean outward, m   ", " ".join(f"{mean(out[:, i]):>{w}}" for i in range(len(S))))
+    print("  mean |dev|, m     ", " ".join(f"{mean(mag[:, i]):>{w}}" for i in range(len(S))))
     lengths = " / ".join(f"{t['length']:.2f}" for t in tips)
     print(f"  tip lengths, m     {lengths}")
-    print(f"  |end dev|/length   {np.nanmean(ratio):.3f}   |chord| {np.mean(chord):.1f} deg")
+    print(f"  |end dev|/length   {mean(np.array(ratio))}   |chord| {mean(np.array(chord))} deg")
     print(f"  slope 3 -> 6 m     {' '.join(f'{v:.2f}' for v in slope) or '-'}")
