@@ -1,0 +1,43 @@
+"""Outward deviation of the §6.1 tips against arc length, as a figure, from each run's summary.json.
+
+usage: python3 tip_deviation_plot.py OUT.png TITLE LABEL=RUN_DIR[+RUN_DIR...][:STYLE] ...
+       (needs numpy and matplotlib; STYLE is a matplotlib line style, "-" unless given)
+
+Outward = (x − x_tip) · sign(x_tip), positive away from the other fracture, as in
+tip_deviation.py. Thin lines: each tip; thick: the mean over the tips of the label (runs joined
+by "+" are pooled), drawn as far as every one of them reaches.
+"""
+import json
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+out, title, specs = sys.argv[1], sys.argv[2], sys.argv[3:]
+fig, ax = plt.subplots(figsize=(8, 4.5))
+grid = np.linspace(0.0, 10.0, 201)
+for k, spec in enumerate(specs):
+    label, rest = spec.split("=", 1)
+    dirs, _, style = rest.partition(":")
+    colour = f"C{k}"
+    curves = []
+    for d in dirs.split("+"):
+        for t in json.load(open(f"{d}/summary.json"))["fractures"]["tips"]:
+            p, s = np.array(t["points"]).reshape(-1, 2), np.array(t["s"])
+            o = (p[:, 0] - t["tip"][0]) * np.sign(t["tip"][0])
+            ax.plot(s, o, style or "-", color=colour, lw=0.6, alpha=0.5)
+            curves.append(np.where(grid <= s[-1], np.interp(grid, s, o), np.nan))
+    c = np.array(curves)
+    m = c.mean(axis=0)  # NaN beyond the shortest tip
+    ax.plot(grid, m, style or "-", color=colour, lw=2.2, label=f"{label} ({len(curves)} tips)")
+ax.axhline(0.0, color="k", lw=0.6)
+ax.set_xlabel("arc length from the preset tip s, m")
+ax.set_ylabel("outward deviation, m (away from the other fracture)")
+ax.set_title(title)
+ax.legend(fontsize=8)
+fig.tight_layout()
+fig.savefig(out, dpi=120)
+print(out)
