@@ -22,40 +22,50 @@ def at(s, v, x):
     return np.interp(x, s, v) if len(s) and s[-1] >= x else np.nan
 
 
-def mean(col):
+def outward(t):
+    """Arc length s, offset dx = x − x_tip and outward = dx · sign(x_tip) of a tip's path."""
+    p, s = np.array(t["points"]).reshape(-1, 2), np.array(t["s"])
+    dx = p[:, 0] - t["tip"][0]
+    return s, dx, dx * np.sign(t["tip"][0])
+
+
+def mean(col, pool):
     n = int(np.sum(~np.isnan(col)))
     if not n:
         return "-"
-    if not POOL:
+    if not pool:
         return f"{np.nanmean(col):.2f}({n})"
     err = np.nanstd(col, ddof=1) / np.sqrt(n) if n > 1 else np.nan
     return f"{np.nanmean(col):.2f}±{err:.2f}({n})"
 
 
-POOL = sys.argv[1:2] == ["--pool"]
-dirs = sys.argv[2:] if POOL else sys.argv[1:]
-groups = [dirs] if POOL else [[d] for d in dirs]
-for group in groups:
-    d = " + ".join(group)
-    tips = [t for r in group for t in json.load(open(f"{r}/summary.json"))["fractures"]["tips"]]
-    out, mag, ratio, chord, slope = [], [], [], [], []
-    for t in tips:
-        p, s = np.array(t["points"]).reshape(-1, 2), np.array(t["s"])
-        dx = p[:, 0] - t["tip"][0]
-        o = dx * np.sign(t["tip"][0])
-        out.append([at(s, o, x) for x in S])
-        mag.append([at(s, np.abs(dx), x) for x in S])
-        ratio.append(abs(t["end_deviation"]) / t["length"] if t["length"] > 0 else np.nan)
-        chord.append(abs(t["chord_angle_deg"]))
-        if not np.isnan(at(s, o, 6.0)):
-            slope.append((at(s, o, 6.0) - at(s, o, 3.0)) / 3.0)
-    out, mag = np.array(out), np.array(mag)
-    print(d)
-    w = 16 if POOL else 8
-    print("  s, m              ", " ".join(f"{x:>{w}}" for x in S))
-    print("  mean outward, m   ", " ".join(f"{mean(out[:, i]):>{w}}" for i in range(len(S))))
-    print("  mean |dev|, m     ", " ".join(f"{mean(mag[:, i]):>{w}}" for i in range(len(S))))
-    lengths = " / ".join(f"{t['length']:.2f}" for t in tips)
-    print(f"  tip lengths, m     {lengths}")
-    print(f"  |end dev|/length   {mean(np.array(ratio))}   |chord| {mean(np.array(chord))} deg")
-    print(f"  slope 3 -> 6 m     {' '.join(f'{v:.2f}' for v in slope) or '-'}")
+def main():
+    pool = sys.argv[1:2] == ["--pool"]
+    dirs = sys.argv[2:] if pool else sys.argv[1:]
+    groups = [dirs] if pool else [[d] for d in dirs]
+    for group in groups:
+        d = " + ".join(group)
+        tips = [t for r in group for t in json.load(open(f"{r}/summary.json"))["fractures"]["tips"]]
+        out, mag, ratio, chord, slope = [], [], [], [], []
+        for t in tips:
+            s, dx, o = outward(t)
+            out.append([at(s, o, x) for x in S])
+            mag.append([at(s, np.abs(dx), x) for x in S])
+            ratio.append(abs(t["end_deviation"]) / t["length"] if t["length"] > 0 else np.nan)
+            chord.append(abs(t["chord_angle_deg"]))
+            if not np.isnan(at(s, o, 6.0)):
+                slope.append((at(s, o, 6.0) - at(s, o, 3.0)) / 3.0)
+        out, mag = np.array(out), np.array(mag)
+        print(d)
+        w = 16 if pool else 8
+        print("  s, m              ", " ".join(f"{x:>{w}}" for x in S))
+        print("  mean outward, m   ", " ".join(f"{mean(out[:, i], pool):>{w}}" for i in range(len(S))))
+        print("  mean |dev|, m     ", " ".join(f"{mean(mag[:, i], pool):>{w}}" for i in range(len(S))))
+        lengths = " / ".join(f"{t['length']:.2f}" for t in tips)
+        print(f"  tip lengths, m     {lengths}")
+        print(f"  |end dev|/length   {mean(np.array(ratio), pool)}   |chord| {mean(np.array(chord), pool)} deg")
+        print(f"  slope 3 -> 6 m     {' '.join(f'{v:.2f}' for v in slope) or '-'}")
+
+
+if __name__ == "__main__":
+    main()

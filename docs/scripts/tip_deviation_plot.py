@@ -16,23 +16,26 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from tip_deviation import outward
+
 out, title, specs = sys.argv[1], sys.argv[2], sys.argv[3:]
-fig, ax = plt.subplots(figsize=(8, 4.5))
-grid = np.linspace(0.0, 10.0, 201)
-for k, spec in enumerate(specs):
+cases = []
+for spec in specs:
     label, rest = spec.split("=", 1)
     dirs, _, style = rest.partition(":")
+    tips = [t for d in dirs.split("+") for t in json.load(open(f"{d}/summary.json"))["fractures"]["tips"]]
+    cases.append((label, style or "-", [outward(t) for t in tips]))
+longest = max(s[-1] for _, _, paths in cases for s, _, _ in paths)
+grid = np.linspace(0.0, longest, 201)
+fig, ax = plt.subplots(figsize=(8, 4.5))
+for k, (label, style, paths) in enumerate(cases):
     colour = f"C{k}"
     curves = []
-    for d in dirs.split("+"):
-        for t in json.load(open(f"{d}/summary.json"))["fractures"]["tips"]:
-            p, s = np.array(t["points"]).reshape(-1, 2), np.array(t["s"])
-            o = (p[:, 0] - t["tip"][0]) * np.sign(t["tip"][0])
-            ax.plot(s, o, style or "-", color=colour, lw=0.6, alpha=0.5)
-            curves.append(np.where(grid <= s[-1], np.interp(grid, s, o), np.nan))
-    c = np.array(curves)
-    m = c.mean(axis=0)  # NaN beyond the shortest tip
-    ax.plot(grid, m, style or "-", color=colour, lw=2.2, label=f"{label} ({len(curves)} tips)")
+    for s, _, o in paths:
+        ax.plot(s, o, style, color=colour, lw=0.6, alpha=0.5)
+        curves.append(np.where(grid <= s[-1], np.interp(grid, s, o), np.nan))
+    m = np.array(curves).mean(axis=0)  # NaN beyond the shortest tip
+    ax.plot(grid, m, style, color=colour, lw=2.2, label=f"{label} ({len(curves)} tips)")
 ax.axhline(0.0, color="k", lw=0.6)
 ax.set_xlabel("arc length from the preset tip s, m")
 ax.set_ylabel("outward deviation, m (away from the other fracture)")
