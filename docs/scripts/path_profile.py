@@ -10,9 +10,10 @@ direction, degrees), σ_n∞ (the scene's in-situ stress resolved on the segment
 compression positive, MPa), and at each output K: the joint's mean pressure p (MPa) and opening
 (mm; the joint law's opening, negative when pressed shut). `--at K` prints the table for output
 K (several allowed); `--plot` draws p and opening against s for every output, per tip, with
-σ_n∞ dashed. Last, per tip: the joints of the path that are shut (opening ≤ 0) with fluid beyond
-them at the last output, where the flow passes through the residual aperture alone (a choke),
-with the pressure drop across each (from the joint before to the joint after).
+σ_n∞ dashed. Last, per tip: the joints of the path that are shut to the residual aperture
+(opening below the scene's `fluid.initial_aperture` δ₀, so the fluid sees δ₀ alone) with fluid
+beyond them at the last output: chokes, with the pressure drop across each (from the joint
+before to the joint after).
 """
 import argparse
 import json
@@ -67,7 +68,9 @@ def main():
     ap.add_argument("--at", type=int, action="append", default=[])
     ap.add_argument("--plot")
     a = ap.parse_args()
-    ins = tomllib.load(open(a.scene, "rb")).get("insitu", {})
+    scene = tomllib.load(open(a.scene, "rb"))
+    ins = scene.get("insitu", {})
+    delta0 = scene.get("fluid", {}).get("initial_aperture", 0.0) * 1e3
     sig = np.array([[ins.get("sxx", 0.0), ins.get("sxy", 0.0)],
                     [ins.get("sxy", 0.0), ins.get("syy", 0.0)]])
     tips = segments(a.run, sig)
@@ -88,13 +91,15 @@ def main():
             for j in range(len(t["s"])):
                 print(f"    {t['s'][j]:6.2f} {t['beta'][j]:5.1f} {t['sn'][j]:7.3f} "
                       f"{t['p'][k][j]:7.3f} {t['o'][k][j]:8.4f}")
-    print("shut joints behind the wetted front at the last output (opening ≤ 0, wet beyond):")
+    print(f"joints shut to the residual aperture behind the wetted front at the last output "
+          f"(opening < δ₀ = {delta0:g} mm, wet beyond):")
     for t in tips:
         p, o, sl = t["p"][-1], t["o"][-1], t["slip"][-1]
         wet = np.nonzero(p > 0)[0]
-        shut = [j for j in range(wet[-1] if len(wet) else 0) if o[j] <= 0]
+        shut = [j for j in range(wet[-1] if len(wet) else 0) if o[j] < delta0]
         print(f"  tip {t['tip']}: length {t['s'][-1] if len(t['s']) else 0:.2f} m; " + (", ".join(
             f"s {t['s'][j]:.2f} m (β {t['beta'][j]:.1f}°, σ_n∞ {t['sn'][j]:.2f} MPa, p {p[j]:.2f} MPa, "
+            f"opening {o[j] * 1e3:+.1f} µm, "
             f"slip {sl[j]:+.2f} mm, drop {p[max(j - 1, 0)] - p[min(j + 1, len(p) - 1)]:.2f} MPa)"
             for j in shut) or "none"))
     if a.plot:
