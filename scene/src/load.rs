@@ -378,6 +378,15 @@ fn validate(l: &LoadedScene) -> Result<()> {
         positive("joints.GII", j.gii)?;
         positive("joints.normal_penalty", j.normal_penalty)?;
         positive("joints.shear_penalty", j.shear_penalty)?;
+        if !(0.0..45.0).contains(&j.dilation_angle) {
+            return err(
+                "joints.dilation_angle",
+                format!("must lie in [0, 45) degrees, got {}", j.dilation_angle),
+            );
+        }
+        if let Some(d) = j.dilation_limit {
+            positive("joints.dilation_limit", d)?;
+        }
         for (i, z) in j.zones.iter().enumerate() {
             if z.len() < 3 {
                 return err(

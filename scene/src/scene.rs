@@ -278,6 +278,14 @@ pub struct Joints {
     /// Which joints are open to the fluid (and loaded by its pressure).
     #[serde(default)]
     pub flow: JointFlow,
+    /// Shear dilation angle ψ of the hydraulic aperture, degrees: a joint open to the fluid
+    /// passes it through max(opening, 0) + tan ψ |slip| at each end (slip measured from the
+    /// initial mesh). Hydraulic only: the faces are not pushed apart. 0 = no dilation.
+    #[serde(default)]
+    pub dilation_angle: f64,
+    /// Largest dilation tan ψ |slip| of the hydraulic aperture, m; none = no limit.
+    #[serde(default)]
+    pub dilation_limit: Option<f64>,
 }
 
 /// `[joints] flow`: where the fluid may enter.

@@ -84,6 +84,10 @@ pub struct JointLaw {
     pub contact: bool,
     /// `[joints] flow = "softening"`: joints past their peak are open to the fluid too.
     pub flow_softening: bool,
+    /// tan ψ of the hydraulic shear dilation (0 = none).
+    pub tan_psi: f64,
+    /// Largest hydraulic dilation, m (∞ = no limit).
+    pub dilation_max: f64,
 }
 
 impl JointLaw {
@@ -104,6 +108,8 @@ impl JointLaw {
             inv_4c: 0.0,
             contact,
             flow_softening: j.flow == fdem_scene::scene::JointFlow::Softening,
+            tan_psi: rad(j.dilation_angle),
+            dilation_max: j.dilation_limit.unwrap_or(f64::INFINITY),
         }
         .with_range()
     }
@@ -137,6 +143,8 @@ impl JointLaw {
             inv_4c: 0.0,
             contact,
             flow_softening: false,
+            tan_psi: 0.0,
+            dilation_max: f64::INFINITY,
         }
     }
 
@@ -155,6 +163,14 @@ impl JointLaw {
     /// Opening softening range o_r − o_p = G_I/(f_t I_z), m.
     pub fn opening_range(&self) -> f64 {
         self.dro
+    }
+
+    /// Shear dilation of the hydraulic aperture at a slip `s` (m, either sense): tan ψ |s|, at
+    /// most the limit, m. Sliding rough faces ride on their asperities and leave a void the
+    /// fluid passes through; the joint's mechanics does not see it.
+    #[inline]
+    pub fn dilation(&self, s: f64) -> f64 {
+        (self.tan_psi * s.abs()).min(self.dilation_max)
     }
 }
 
@@ -297,8 +313,28 @@ mod tests {
             normal_penalty: 10.0,
             shear_penalty: 10.0,
             flow: Default::default(),
+            dilation_angle: 0.0,
+            dilation_limit: None,
         };
         JointLaw::new(&j, 1e10, true)
+    }
+
+    #[test]
+    fn dilation_grows_as_tan_psi_times_slip_up_to_the_limit() {
+        let mut l = law();
+        assert_eq!(l.dilation(1e-3), 0.0, "no dilation by default");
+        l.tan_psi = 10f64.to_radians().tan();
+        let d = l.dilation(-2e-4);
+        assert!(
+            (d - 2e-4 * 0.176_326_98).abs() < 1e-12,
+            "tan 10° × 0.2 mm, got {d}"
+        );
+        l.dilation_max = 3e-5;
+        assert_eq!(l.dilation(2e-4), 3e-5, "capped at the limit");
+        assert!(
+            (l.dilation(1e-4) - 1.763_27e-5).abs() < 1e-9,
+            "below the limit"
+        );
     }
 
     #[test]

@@ -46,10 +46,14 @@ impl SolidSolver {
             out.broken[j] = true;
             let p = self.joints.nodes[k].map(|q| self.x[q as usize]);
             let (_, _, h) = frame(&p);
-            let (o, _) = end_separation(&p);
+            let (o, s) = end_separation(&p);
             let off = self.joints.offset[k][0];
             out.start[j] = (o[0] + off).max(0.0);
             out.end[j] = (o[1] + off).max(0.0);
+            if self.joint_law.tan_psi > 0.0 {
+                out.start[j] += self.joint_law.dilation(s[0]);
+                out.end[j] += self.joint_law.dilation(s[1]);
+            }
             out.length[j] = h;
         }
         for (w, (&a, &l)) in self.well_aperture.iter().zip(&self.well_length).enumerate() {

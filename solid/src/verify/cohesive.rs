@@ -5,6 +5,7 @@
 use super::{load, plot, solver};
 use crate::boundary::FIX_X;
 use crate::boundary::FIX_Y;
+use crate::SolidSolver;
 use fdem_plot::{Series, Style};
 use fdem_scene::report::{timed, CaseOptions, Report, Row};
 use fdem_scene::{Error, Model, Result};
@@ -205,7 +206,7 @@ pub fn run_shear(opts: &CaseOptions) -> Result<Report> {
         .map(|t| -t[1])
         .ok_or_else(|| Error::Other("shear.toml: needs a traction on the top".into()))?;
     let (res, wall) = timed(|| shear(&b, sigma_n, opts));
-    let f = res?;
+    let f = res?.0;
     let fs = b.cohesion + sigma_n * b.tan_phi;
     let rows = vec![Row::new()
         .param("loading_rate_m_per_s", V_SHEAR)
@@ -250,7 +251,9 @@ pub fn run_shear(opts: &CaseOptions) -> Result<Report> {
     Ok(report)
 }
 
-fn shear(b: &Bar, sigma_n: f64, opts: &CaseOptions) -> Result<Failure> {
+/// The shear box run to failure: the failure record, the solver at the end and the slip
+/// imposed (upper half against lower half), m.
+fn shear(b: &Bar, sigma_n: f64, opts: &CaseOptions) -> Result<(Failure, SolidSolver, f64)> {
     let mut s = solver(&b.model, opts)?;
     let (up, down) = halves(&b.model, b.y_line);
     s.prescribe_velocity(&down, FIX_X, [0.0, 0.0]);
@@ -306,7 +309,7 @@ fn shear(b: &Bar, sigma_n: f64, opts: &CaseOptions) -> Result<Failure> {
             }
         }
     }
-    Ok(f)
+    Ok((f, s, slip))
 }
 
 #[cfg(test)]
@@ -316,6 +319,31 @@ mod tests {
         let r = super::run_tension(&super::super::test_options(0)).unwrap();
         eprintln!("{}", serde_json::to_string(&r).unwrap());
         assert!(r.passed, "{}", serde_json::to_string_pretty(&r).unwrap());
+    }
+
+    /// A broken joint sliding shut under compression passes the fluid through its dilation
+    /// alone: tan ψ times the slip the shear box imposes (not read back from the joints).
+    #[test]
+    fn sliding_broken_joints_dilate_by_tan_psi_times_the_imposed_slip() {
+        let opts = super::super::test_options(0);
+        let mut b = super::bar(&opts, "shear").unwrap();
+        let psi = 10.0_f64;
+        b.model.scene.scene.joints.as_mut().unwrap().dilation_angle = psi;
+        let sigma_n = 1e6;
+        let (f, s, slip) = super::shear(&b, sigma_n, &opts).unwrap();
+        assert!(f.all_broken);
+        let a = s.apertures();
+        let want = psi.to_radians().tan() * slip;
+        let nj = s.joints.len();
+        assert!(a.broken.iter().filter(|&&x| x).count() == nj);
+        for (j, (&a0, &a1)) in a.start.iter().zip(&a.end).enumerate() {
+            for v in [a0, a1] {
+                assert!(
+                    (v - want).abs() < 1e-3 * want,
+                    "joint edge {j}: aperture {v:e} m, tan ψ × slip = {want:e} m"
+                );
+            }
+        }
     }
 
     #[test]
