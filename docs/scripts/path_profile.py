@@ -13,7 +13,10 @@ K (several allowed); `--plot` draws p and opening against s for every output, pe
 σ_n∞ dashed. Last, per tip: the joints of the path that are shut to the residual aperture
 (opening below the scene's `fluid.initial_aperture` δ₀, so the fluid sees δ₀ alone) with fluid
 beyond them at the last output: chokes, with the pressure drop across each (from the joint
-before to the joint after).
+before to the joint after), and the narrowest wet joint of the path more than 1 m behind
+the wetted front (nearer the front every path narrows to its tip). With `[joints]
+dilation_angle` ψ in the scene the fluid's aperture is max(opening, 0) + min(tan ψ |slip|,
+dilation_limit) (slip: the joint's mean), which is what is compared with δ₀ and plotted.
 """
 import argparse
 import json
@@ -71,6 +74,13 @@ def main():
     scene = tomllib.load(open(a.scene, "rb"))
     ins = scene.get("insitu", {})
     delta0 = scene.get("fluid", {}).get("initial_aperture", 0.0) * 1e3
+    jt = scene.get("joints", {})
+    tan_psi = np.tan(np.radians(jt.get("dilation_angle", 0.0)))
+    dmax = jt.get("dilation_limit", np.inf) * 1e3
+
+    def hydraulic(o, slip):
+        """The fluid's aperture before its floor δ₀, mm, from the opening and slip (mm)."""
+        return np.maximum(o, 0.0) + np.minimum(tan_psi * np.abs(slip), dmax) if tan_psi else o
     sig = np.array([[ins.get("sxx", 0.0), ins.get("sxy", 0.0)],
                     [ins.get("sxy", 0.0), ins.get("syy", 0.0)]])
     tips = segments(a.run, sig)
@@ -91,17 +101,25 @@ def main():
             for j in range(len(t["s"])):
                 print(f"    {t['s'][j]:6.2f} {t['beta'][j]:5.1f} {t['sn'][j]:7.3f} "
                       f"{t['p'][k][j]:7.3f} {t['o'][k][j]:8.4f}")
+    what = "hydraulic aperture" if tan_psi else "opening"
     print(f"joints shut to the residual aperture behind the wetted front at the last output "
-          f"(opening < δ₀ = {delta0:g} mm, wet beyond):")
+          f"({what} < δ₀ = {delta0:g} mm, wet beyond):")
     for t in tips:
         p, o, sl = t["p"][-1], t["o"][-1], t["slip"][-1]
+        w = hydraulic(o, sl)
         wet = np.nonzero(p > 0)[0]
-        shut = [j for j in range(wet[-1] if len(wet) else 0) if o[j] < delta0]
+        shut = [j for j in range(wet[-1] if len(wet) else 0) if w[j] < delta0]
         print(f"  tip {t['tip']}: length {t['s'][-1] if len(t['s']) else 0:.2f} m; " + (", ".join(
             f"s {t['s'][j]:.2f} m (β {t['beta'][j]:.1f}°, σ_n∞ {t['sn'][j]:.2f} MPa, p {p[j]:.2f} MPa, "
             f"opening {o[j] * 1e3:+.1f} µm, "
             f"slip {sl[j]:+.2f} mm, drop {p[max(j - 1, 0)] - p[min(j + 1, len(p) - 1)]:.2f} MPa)"
             for j in shut) or "none"))
+        behind = np.nonzero(t["s"] < t["s"][wet[-1]] - 1.0)[0] if len(wet) else []
+        if len(behind):
+            j = int(behind[np.argmin(w[behind])])
+            print(f"    narrowest wet joint: s {t['s'][j]:.2f} m, {what} {w[j] * 1e3:.1f} µm "
+                  f"(opening {o[j] * 1e3:+.1f} µm, slip {sl[j]:+.2f} mm), "
+                  f"drop {p[max(j - 1, 0)] - p[min(j + 1, len(p) - 1)]:.2f} MPa")
     if a.plot:
         import matplotlib
         matplotlib.use("Agg")
@@ -112,12 +130,12 @@ def main():
             for k, (time, _) in enumerate(outs):
                 col = cmap(k / max(len(outs) - 1, 1))
                 ax[0, c].plot(t["s"], t["p"][k], color=col, lw=1, label=f"{time * 1e3:.0f} ms")
-                ax[1, c].plot(t["s"], t["o"][k], color=col, lw=1)
+                ax[1, c].plot(t["s"], hydraulic(t["o"][k], t["slip"][k]), color=col, lw=1)
             ax[0, c].plot(t["s"], t["sn"], "k--", lw=1, label="σ_n∞")
             ax[0, c].set_title(f"tip ({t['tip'][0]:g}, {t['tip'][1]:g}) m")
             ax[1, c].set_xlabel("arc length s, m")
         ax[0, 0].set_ylabel("joint pressure, MPa")
-        ax[1, 0].set_ylabel("joint opening, mm")
+        ax[1, 0].set_ylabel(f"joint {what}, mm")
         ax[0, -1].legend(fontsize=7, ncol=2)
         fig.tight_layout()
         fig.savefig(a.plot, dpi=110)
