@@ -6,7 +6,8 @@ usage: python3 tip_deviation.py RUN_DIR [RUN_DIR ...]          (needs numpy)
 Per run: the mean outward deviation (x − x_tip) · sign(x_tip), positive away from the other
 fracture, and the mean |x − x_tip|, at fixed arc lengths s over the tips that reach s (count in
 brackets); the mean over the tips of |end_deviation| / length and of |chord_angle_deg|; the
-slope (outward at 6 m − at 3 m) / 3 m of each tip that reaches 6 m. With --pool (runs of one
+slope (outward at 6 m − at 3 m) / 3 m of each tip that reaches 6 m; the mean reach along y,
+|y_end − y_tip| (how far the fracture has grown along the preset direction). With --pool (runs of one
 case on different meshes): the same over the tips of all the runs, each mean ± its standard
 error (the standard deviation of the tips / √count).
 """
@@ -46,13 +47,15 @@ def main():
     for group in groups:
         d = " + ".join(group)
         tips = [t for r in group for t in json.load(open(f"{r}/summary.json"))["fractures"]["tips"]]
-        out, mag, ratio, chord, slope = [], [], [], [], []
+        out, mag, ratio, chord, slope, reach = [], [], [], [], [], []
         for t in tips:
             s, dx, o = outward(t)
             out.append([at(s, o, x) for x in S])
             mag.append([at(s, np.abs(dx), x) for x in S])
             ratio.append(abs(t["end_deviation"]) / t["length"] if t["length"] > 0 else np.nan)
             chord.append(abs(t["chord_angle_deg"]))
+            p = np.array(t["points"]).reshape(-1, 2)
+            reach.append(abs(p[-1, 1] - t["tip"][1]))
             if not np.isnan(at(s, o, 6.0)):
                 slope.append((at(s, o, 6.0) - at(s, o, 3.0)) / 3.0)
         out, mag = np.array(out), np.array(mag)
@@ -64,6 +67,8 @@ def main():
         lengths = " / ".join(f"{t['length']:.2f}" for t in tips)
         print(f"  tip lengths, m     {lengths}")
         print(f"  |end dev|/length   {mean(np.array(ratio), pool)}   |chord| {mean(np.array(chord), pool)} deg")
+
+        print(f"  reach along y, m   {mean(np.array(reach), pool)}")
         print(f"  slope 3 -> 6 m     {' '.join(f'{v:.2f}' for v in slope) or '-'}")
 
 
