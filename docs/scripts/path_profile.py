@@ -64,6 +64,11 @@ def segments(run, sig):
     return out
 
 
+def drop(p, j):
+    """Pressure drop across segment j of a path, from the joint before it to the joint after."""
+    return p[max(j - 1, 0)] - p[min(j + 1, len(p) - 1)]
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("run")
@@ -112,14 +117,14 @@ def main():
         print(f"  tip {t['tip']}: length {t['s'][-1] if len(t['s']) else 0:.2f} m; " + (", ".join(
             f"s {t['s'][j]:.2f} m (β {t['beta'][j]:.1f}°, σ_n∞ {t['sn'][j]:.2f} MPa, p {p[j]:.2f} MPa, "
             f"opening {o[j] * 1e3:+.1f} µm, "
-            f"slip {sl[j]:+.2f} mm, drop {p[max(j - 1, 0)] - p[min(j + 1, len(p) - 1)]:.2f} MPa)"
+            f"slip {sl[j]:+.2f} mm, drop {drop(p, j):.2f} MPa)"
             for j in shut) or "none"))
         behind = np.nonzero(t["s"] < t["s"][wet[-1]] - 1.0)[0] if len(wet) else []
         if len(behind):
             j = int(behind[np.argmin(w[behind])])
             print(f"    narrowest wet joint: s {t['s'][j]:.2f} m, {what} {w[j] * 1e3:.1f} µm "
                   f"(opening {o[j] * 1e3:+.1f} µm, slip {sl[j]:+.2f} mm), "
-                  f"drop {p[max(j - 1, 0)] - p[min(j + 1, len(p) - 1)]:.2f} MPa")
+                  f"drop {drop(p, j):.2f} MPa")
     if a.plot:
         import matplotlib
         matplotlib.use("Agg")

@@ -67,7 +67,6 @@ def main():
         lengths = " / ".join(f"{t['length']:.2f}" for t in tips)
         print(f"  tip lengths, m     {lengths}")
         print(f"  |end dev|/length   {mean(np.array(ratio), pool)}   |chord| {mean(np.array(chord), pool)} deg")
-
         print(f"  reach along y, m   {mean(np.array(reach), pool)}")
         print(f"  slope 3 -> 6 m     {' '.join(f'{v:.2f}' for v in slope) or '-'}")
 

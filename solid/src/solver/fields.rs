@@ -50,6 +50,8 @@ impl SolidSolver {
             let off = self.joints.offset[k][0];
             out.start[j] = (o[0] + off).max(0.0);
             out.end[j] = (o[1] + off).max(0.0);
+            // Skipped without dilation: the default then adds not even a +0.0, which could
+            // turn a −0.0 aperture (f64::max leaves the sign of zero open) into +0.0 in the log.
             if self.joint_law.tan_psi > 0.0 {
                 out.start[j] += self.joint_law.dilation(s[0]);
                 out.end[j] += self.joint_law.dilation(s[1]);
