@@ -387,6 +387,12 @@ fn validate(l: &LoadedScene) -> Result<()> {
         if let Some(d) = j.dilation_limit {
             positive("joints.dilation_limit", d)?;
         }
+        if j.dilation_mode == DilationMode::Mechanical && j.dilation_angle == 0.0 {
+            return err(
+                "joints.dilation_mode",
+                "\"mechanical\" needs a dilation_angle > 0 (it is 0: no dilation)".to_string(),
+            );
+        }
         for (i, z) in j.zones.iter().enumerate() {
             if z.len() < 3 {
                 return err(

@@ -278,14 +278,31 @@ pub struct Joints {
     /// Which joints are open to the fluid (and loaded by its pressure).
     #[serde(default)]
     pub flow: JointFlow,
-    /// Shear dilation angle ψ of the hydraulic aperture, degrees: a joint open to the fluid
-    /// passes it through max(opening, 0) + tan ψ |slip| at each end (slip measured from the
-    /// initial mesh). Hydraulic only: the faces are not pushed apart. 0 = no dilation.
+    /// Shear dilation angle ψ, degrees; 0 = no dilation. What it acts on is `dilation_mode`.
     #[serde(default)]
     pub dilation_angle: f64,
-    /// Largest dilation tan ψ |slip| of the hydraulic aperture, m; none = no limit.
+    /// Largest dilation tan ψ |slip|, m; none = no limit.
     #[serde(default)]
     pub dilation_limit: Option<f64>,
+    /// What the shear dilation acts on.
+    #[serde(default)]
+    pub dilation_mode: DilationMode,
+}
+
+/// `[joints] dilation_mode`: what the shear dilation tan ψ |slip| acts on.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum DilationMode {
+    /// The aperture alone: a joint open to the fluid passes it through max(opening, 0) +
+    /// tan ψ |slip| at each end (slip measured from the initial mesh); the faces are not
+    /// pushed apart.
+    #[default]
+    Hydraulic,
+    /// The joint's mechanics: a broken joint's faces touch only once their opening falls
+    /// below tan ψ |plastic slip since the break|, so sliding under compression pushes them
+    /// apart (or raises the normal stress where they are held), and the fluid sees the
+    /// opening itself.
+    Mechanical,
 }
 
 /// `[joints] flow`: where the fluid may enter.

@@ -84,10 +84,13 @@ pub struct JointLaw {
     pub contact: bool,
     /// `[joints] flow = "softening"`: joints past their peak are open to the fluid too.
     pub flow_softening: bool,
-    /// tan ψ of the hydraulic shear dilation (0 = none).
+    /// tan ψ of the shear dilation (0 = none).
     pub tan_psi: f64,
-    /// Largest hydraulic dilation, m (∞ = no limit).
+    /// Largest dilation, m (∞ = no limit).
     pub dilation_max: f64,
+    /// `[joints] dilation_mode = "mechanical"`: the dilation acts on the broken joints'
+    /// contact ([`broken_point`]) instead of on the aperture alone.
+    pub dilation_mechanical: bool,
 }
 
 impl JointLaw {
@@ -110,6 +113,7 @@ impl JointLaw {
             flow_softening: j.flow == fdem_scene::scene::JointFlow::Softening,
             tan_psi: rad(j.dilation_angle),
             dilation_max: j.dilation_limit.unwrap_or(f64::INFINITY),
+            dilation_mechanical: j.dilation_mode == fdem_scene::scene::DilationMode::Mechanical,
         }
         .with_range()
     }
@@ -145,6 +149,7 @@ impl JointLaw {
             flow_softening: false,
             tan_psi: 0.0,
             dilation_max: f64::INFINITY,
+            dilation_mechanical: false,
         }
     }
 
@@ -165,12 +170,25 @@ impl JointLaw {
         self.dro
     }
 
-    /// Shear dilation of the hydraulic aperture at a slip `s` (m, either sense): tan ψ |s|, at
-    /// most the limit, m. Sliding rough faces ride on their asperities and leave a void the
-    /// fluid passes through; the joint's mechanics does not see it.
+    /// Shear dilation at a slip `s` (m, either sense): tan ψ |s|, at most the limit, m.
+    /// Sliding rough faces ride on their asperities and hold a void open. Hydraulic mode: the
+    /// aperture adds it and the mechanics does not see it; mechanical mode: the faces of a
+    /// broken joint touch once their opening falls below it ([`broken_point`]).
     #[inline]
     pub fn dilation(&self, s: f64) -> f64 {
         (self.tan_psi * s.abs()).min(self.dilation_max)
+    }
+
+    /// The dilation the aperture (`SolidSolver::apertures_into`) adds to a joint end's opening: tan ψ |s| of the
+    /// slip since the initial mesh in hydraulic mode, none in mechanical mode (there the
+    /// opening holds it already).
+    #[inline]
+    pub fn hydraulic_dilation(&self, s: f64) -> f64 {
+        if self.dilation_mechanical {
+            0.0
+        } else {
+            self.dilation(s)
+        }
     }
 }
 
@@ -242,7 +260,9 @@ pub fn intact_point_k(
 }
 
 /// Stress at one point of a broken joint (σ ≤ 0, friction); updates the plastic slip `s_pl`.
-/// `k_n` = p/h₀ and `k_t` = p_t/h₀, Pa/m.
+/// `k_n` = p/h₀ and `k_t` = p_t/h₀, Pa/m. With mechanical dilation the faces touch below the
+/// opening tan ψ |s_pl − s_break| (`s_break` = the plastic slip when the joint broke), from
+/// the plastic slip of the step before (explicit, like the rest of the law).
 #[inline(always)]
 pub fn broken_point(
     law: &JointLaw,
@@ -250,8 +270,14 @@ pub fn broken_point(
     k_t: f64,
     o: f64,
     s: f64,
+    s_break: f64,
     s_pl: &mut f64,
 ) -> (f64, f64) {
+    let o = if law.dilation_mechanical {
+        o - law.dilation(*s_pl - s_break)
+    } else {
+        o
+    };
     if o >= 0.0 || !law.contact {
         *s_pl = s;
         return (0.0, 0.0);
@@ -315,6 +341,7 @@ mod tests {
             flow: Default::default(),
             dilation_angle: 0.0,
             dilation_limit: None,
+            dilation_mode: Default::default(),
         };
         JointLaw::new(&j, 1e10, true)
     }
@@ -383,13 +410,53 @@ mod tests {
         assert_eq!(tau_neg, -tau);
     }
 
+    /// Mechanical mode: the faces touch below the opening tan ψ |s_pl − s_break|, and the
+    /// aperture adds nothing (the opening holds the dilation).
+    #[test]
+    fn mechanical_dilation_moves_the_contact_by_tan_psi_times_the_plastic_slip() {
+        let mut l = law();
+        l.tan_psi = 10f64.to_radians().tan();
+        l.dilation_mechanical = true;
+        let (kn, kt) = (l.p / 0.01, l.pt / 0.01);
+        let (s_break, s_pl0) = (2e-4, 1.2e-3);
+        let d = l.tan_psi * (s_pl0 - s_break);
+        // Opening half the dilation, no shear trial: pressed by k_n (o − d).
+        let mut spl = s_pl0;
+        let (sig, tau) = broken_point(&l, kn, kt, 0.5 * d, s_pl0, s_break, &mut spl);
+        assert!(
+            (sig - kn * (-0.5 * d)).abs() < 1e-9 * kn * d && tau == 0.0,
+            "σ = {sig:e}, τ = {tau:e}, want {:e}, 0",
+            -0.5 * kn * d
+        );
+        // Opened past the dilation: free, and the slip follows.
+        let mut spl = s_pl0;
+        assert_eq!(
+            broken_point(&l, kn, kt, 1.01 * d, 3e-3, s_break, &mut spl),
+            (0.0, 0.0)
+        );
+        assert_eq!(spl, 3e-3);
+        // Hydraulic mode would see the same opening shut, and add the dilation to the aperture.
+        l.dilation_mechanical = false;
+        let mut spl = s_pl0;
+        assert_eq!(
+            broken_point(&l, kn, kt, 0.5 * d, s_pl0, s_break, &mut spl),
+            (0.0, 0.0)
+        );
+        assert_eq!(l.hydraulic_dilation(1e-3), l.tan_psi * 1e-3);
+        l.dilation_mechanical = true;
+        assert_eq!(l.hydraulic_dilation(1e-3), 0.0);
+    }
+
     #[test]
     fn broken_joint_has_no_tension_and_coulomb_friction() {
         let l = law();
         let (kn, kt) = (l.p / 0.01, l.pt / 0.01);
         let mut spl = 0.0;
-        assert_eq!(broken_point(&l, kn, kt, 1e-5, 1e-3, &mut spl), (0.0, 0.0));
-        let (sig, tau) = broken_point(&l, kn, kt, -1e-6, 2e-3, &mut spl);
+        assert_eq!(
+            broken_point(&l, kn, kt, 1e-5, 1e-3, 0.0, &mut spl),
+            (0.0, 0.0)
+        );
+        let (sig, tau) = broken_point(&l, kn, kt, -1e-6, 2e-3, 0.0, &mut spl);
         assert!(sig < 0.0 && (tau - (-sig) * l.tan_phi_r).abs() < 1e-9 * tau.abs());
     }
 

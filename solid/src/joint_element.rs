@@ -20,6 +20,9 @@ pub struct JointElements {
     pub damage: Vec<[f64; 3]>,
     /// Plastic slip of the friction law of broken joints, m.
     pub slip_pl: Vec<[f64; 3]>,
+    /// Plastic slip when the joint broke (preset joints: at the start), m: the mechanical
+    /// dilation grows with the plastic slip since then.
+    pub slip_break: Vec<[f64; 3]>,
     /// In-situ offsets [opening, slip] added to the measured separation, m: with them the joint
     /// carries the in-situ traction σ₀·n at zero relative displacement (prestress
     /// initialisation); zero otherwise.
@@ -42,6 +45,7 @@ pub struct JointState<'a> {
     pub broken: &'a mut bool,
     pub damage: &'a mut [f64; 3],
     pub slip_pl: &'a mut [f64; 3],
+    pub slip_break: &'a mut [f64; 3],
 }
 
 /// Forces of one joint on its nodes [a0, a1, b0, b1], N per unit thickness, including the
@@ -81,7 +85,15 @@ pub fn joint_forces(
         let ih = 1.0 / h0;
         let (kn, kt) = (law.p * ih, law.pt * ih);
         for k in 0..3 {
-            (sig[k], tau[k]) = broken_point(law, kn, kt, o[k], s[k], &mut st.slip_pl[k]);
+            (sig[k], tau[k]) = broken_point(
+                law,
+                kn,
+                kt,
+                o[k],
+                s[k],
+                st.slip_break[k],
+                &mut st.slip_pl[k],
+            );
         }
     } else {
         let ih = 1.0 / h0;
@@ -99,6 +111,7 @@ pub fn joint_forces(
         if failed >= 2 {
             *st.broken = true;
             st.slip_pl.copy_from_slice(&s);
+            st.slip_break.copy_from_slice(&s);
         }
     }
     // Traction on B at each point: −(σ n + τ e); nodal weights h/6 (end) + h/3 (middle).

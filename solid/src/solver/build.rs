@@ -140,6 +140,8 @@ impl SolidSolver {
                 warnings.push(format!("{over} joint(s) cannot carry the in-situ traction σ₀·n (it exceeds their strength): they start at their peak and may fail at once"));
             }
         }
+        // Preset joints dilate from their initial plastic slip (the in-situ one, or 0).
+        joints.slip_break = joints.slip_pl.clone();
         let mut boundary = Boundary::build(model, disc, insitu)?;
         // Gravity is a dead load m g (it stays when follower loads are refreshed).
         if solid.gravity != [0.0; 2] {

@@ -53,8 +53,8 @@ impl SolidSolver {
             // Skipped without dilation: the default then adds not even a +0.0, which could
             // turn a −0.0 aperture (f64::max leaves the sign of zero open) into +0.0 in the log.
             if self.joint_law.tan_psi > 0.0 {
-                out.start[j] += self.joint_law.dilation(s[0]);
-                out.end[j] += self.joint_law.dilation(s[1]);
+                out.start[j] += self.joint_law.hydraulic_dilation(s[0]);
+                out.end[j] += self.joint_law.hydraulic_dilation(s[1]);
             }
             out.length[j] = h;
         }
@@ -235,6 +235,7 @@ impl SolidSolver {
             broken: self.joints.broken.clone(),
             damage: self.joints.damage.clone(),
             slip_pl: self.joints.slip_pl.clone(),
+            slip_break: self.joints.slip_break.clone(),
             contact: self.contact.as_ref().map(|c| Box::new(c.snapshot())),
             time: self.time,
             steps: self.steps,
@@ -265,6 +266,13 @@ impl SolidSolver {
                 "solid state of another model: (positions, velocities, broken, damage, slip) sizes {theirs:?}, this model's {ours:?}"
             )));
         }
+        if !s.slip_break.is_empty() && s.slip_break.len() != s.slip_pl.len() {
+            return Err(Error::Other(format!(
+                "solid state with {} slips at break for {} joints",
+                s.slip_break.len(),
+                s.slip_pl.len()
+            )));
+        }
         if self.contact.is_some() != s.contact.is_some() {
             return Err(Error::Other(
                 "solid state of another contact mode (\"full\" in only one of the model and the state)".into(),
@@ -280,6 +288,11 @@ impl SolidSolver {
         self.joints.broken.copy_from_slice(&s.broken);
         self.joints.damage.copy_from_slice(&s.damage);
         self.joints.slip_pl.copy_from_slice(&s.slip_pl);
+        // A snapshot from before `slip_break` existed: its scenes had no mechanical dilation,
+        // the only reader of it, so the preset value (the initial plastic slip) stands.
+        if !s.slip_break.is_empty() {
+            self.joints.slip_break.copy_from_slice(&s.slip_break);
+        }
         if let (Some(c), Some(cs)) = (self.contact.as_mut(), s.contact.as_ref()) {
             c.restore(cs);
             // Contact loads live in `ext` at the taking-part nodes and are rewritten every step

@@ -350,7 +350,10 @@ fn triangle_pass<const VISCOUS: bool>(
 type JointChunk<'a> = (
     usize,
     (
-        ((&'a mut [[f64; 2]], &'a mut [bool]), &'a mut [[f64; 3]]),
+        (
+            ((&'a mut [[f64; 2]], &'a mut [bool]), &'a mut [[f64; 3]]),
+            &'a mut [[f64; 3]],
+        ),
         &'a mut [[f64; 3]],
     ),
 );
@@ -364,7 +367,7 @@ fn joint_pass(
 ) {
     let (nodes, h0, op, pressure, offset) = (&j.nodes, &j.h0, &j.op, &j.pressure, &j.offset);
     let has_offset = j.has_offset;
-    let body = |(c, (((out, broken), damage), slip)): JointChunk| {
+    let body = |(c, ((((out, broken), damage), slip), slip_break)): JointChunk| {
         for k in 0..broken.len() {
             let i = c * JOINT_CHUNK + k;
             let n = nodes[i];
@@ -373,6 +376,7 @@ fn joint_pass(
                 broken: &mut broken[k],
                 damage: &mut damage[k],
                 slip_pl: &mut slip[k],
+                slip_break: &mut slip_break[k],
             };
             let f = joint_forces(
                 law,
@@ -391,6 +395,7 @@ fn joint_pass(
             .zip(j.broken.chunks_mut(JOINT_CHUNK))
             .zip(j.damage.chunks_mut(JOINT_CHUNK))
             .zip(j.slip_pl.chunks_mut(JOINT_CHUNK))
+            .zip(j.slip_break.chunks_mut(JOINT_CHUNK))
             .enumerate()
             .for_each(body);
     } else {
@@ -398,6 +403,7 @@ fn joint_pass(
             .zip(j.broken.par_chunks_mut(JOINT_CHUNK))
             .zip(j.damage.par_chunks_mut(JOINT_CHUNK))
             .zip(j.slip_pl.par_chunks_mut(JOINT_CHUNK))
+            .zip(j.slip_break.par_chunks_mut(JOINT_CHUNK))
             .enumerate()
             .for_each(body);
     }

@@ -312,6 +312,11 @@ fn shear(b: &Bar, sigma_n: f64, opts: &CaseOptions) -> Result<(Failure, SolidSol
     Ok((f, s, slip))
 }
 
+/// Mean y of the nodes `ids`, m.
+fn mean_y(s: &SolidSolver, ids: &[u32]) -> f64 {
+    ids.iter().map(|&k| s.x[k as usize][1]).sum::<f64>() / ids.len() as f64
+}
+
 #[cfg(test)]
 mod tests {
     #[test]
@@ -341,6 +346,46 @@ mod tests {
                 assert!(
                     (v - want).abs() < 1e-3 * want,
                     "joint edge {j}: aperture {v:e} m, tan ψ × slip = {want:e} m"
+                );
+            }
+        }
+    }
+
+    /// Mechanical dilation: sliding on under a constant normal traction, the broken row lifts
+    /// the box's top by tan ψ times the slip imposed (measured at the top's nodes, not read
+    /// back from the joints), and the fluid sees that opening.
+    #[test]
+    fn mechanical_dilation_lifts_the_sheared_box_by_tan_psi_times_the_slip() {
+        let opts = super::super::test_options(0);
+        let mut b = super::bar(&opts, "shear").unwrap();
+        let psi = 10.0_f64;
+        let j = b.model.scene.scene.joints.as_mut().unwrap();
+        j.dilation_angle = psi;
+        j.dilation_mode = fdem_scene::scene::DilationMode::Mechanical;
+        let (f, mut s, _) = super::shear(&b, 1e6, &opts).unwrap();
+        assert!(f.all_broken);
+        // Slide on by 0.1 mm, well past the break (the friction has rebuilt).
+        let top = super::boundary_nodes(&b.model, "top");
+        let y0 = super::mean_y(&s, &top);
+        let n = (1e-4 / (super::V_SHEAR * s.dt())).ceil() as u64;
+        for _ in 0..n {
+            s.step().unwrap();
+        }
+        let rise = super::mean_y(&s, &top) - y0;
+        let want = psi.to_radians().tan() * super::V_SHEAR * s.dt() * n as f64;
+        // 1 %: the lightly damped bar (ξ = 20 1/s) still rings from the break (its top was
+        // 2e-8 and 7e-8 m off after 20 µm and 0.1 mm), as large as the joints' penalty
+        // compression σ_n h₀/p = 1e-7 m.
+        assert!(
+            (rise - want).abs() < 1e-2 * want,
+            "rise {rise:e} m, tan ψ × slip {want:e} m"
+        );
+        let a = s.apertures();
+        for (j, (&a0, &a1)) in a.start.iter().zip(&a.end).enumerate() {
+            for v in [a0, a1] {
+                assert!(
+                    v > rise,
+                    "joint edge {j}: aperture {v:e} m, rise {rise:e} m"
                 );
             }
         }
