@@ -389,12 +389,23 @@ pub fn run(opts: &crate::run::RunOptions) -> Result<ExitCode> {
             ),
             _ => String::new(),
         },
-        if s.stopped_by_max_steps { " (stopped by --max-steps)" } else { "" },
+        if s.stopped_by_interrupt {
+            " (interrupted)"
+        } else if s.stopped_by_max_steps {
+            " (stopped by --max-steps)"
+        } else {
+            ""
+        },
         s.broken_joints.unwrap_or(0),
         s.injection_pressure.map(|p| format!("{p:.4e}")).unwrap_or_else(|| "–".into()),
         s.out.join("summary.json").display(),
     );
-    Ok(ExitCode::SUCCESS)
+    // 128 + SIGINT, as a shell reports a run stopped by Ctrl-C.
+    Ok(if s.stopped_by_interrupt {
+        ExitCode::from(130)
+    } else {
+        ExitCode::SUCCESS
+    })
 }
 
 /// `fdem replay`: the JSON report on stdout; exit 1 when the outputs differ.

@@ -242,7 +242,27 @@ fn run(a: RunArgs) -> fdem_scene::Result<ExitCode> {
         sync_steps: a.sync_steps,
         checkpoint_every: a.checkpoint_every,
         resume: a.resume,
+        interrupt: Some(interrupt_flag()),
     })
+}
+
+/// A flag set by the first Ctrl-C (SIGINT), SIGTERM or SIGHUP: the run then ends after its
+/// current window with its outputs, checkpoint and summary.json. A second signal quits at once.
+fn interrupt_flag() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let flag = std::sync::Arc::new(AtomicBool::new(false));
+    let f = flag.clone();
+    let set = ctrlc::set_handler(move || {
+        if f.swap(true, Ordering::SeqCst) {
+            eprintln!("fdem: interrupted again: quitting without the last outputs");
+            std::process::exit(130);
+        }
+        eprintln!("fdem: interrupted: ending after this window with the outputs, a checkpoint (with --checkpoint-every) and summary.json; interrupt again to quit at once");
+    });
+    if let Err(e) = set {
+        eprintln!("fdem: warning: no Ctrl-C handler ({e}): an interrupt kills the run without its summary");
+    }
+    flag
 }
 
 fn replay(a: ReplayArgs) -> fdem_scene::Result<ExitCode> {

@@ -17,6 +17,8 @@ use crate::tips::{fracture_tips, snapshot_png};
 use fdem_scene::scene::{CouplingScheme, Interpolation};
 use fdem_scene::{Error, Model, Result};
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
 
 /// What `fdem run` was asked to do.
@@ -47,6 +49,11 @@ pub struct RunOptions {
     /// Continue the run of this output folder from its checkpoint (the scene and settings come
     /// from the checkpoint; `threads` and `quiet` from these options).
     pub resume: Option<PathBuf>,
+    /// Set (by another thread: `fdem run`'s Ctrl-C / SIGTERM handler) to end the run after its
+    /// current window as if that were the end: the last field output, a checkpoint (with
+    /// `checkpoint_every`, so `resume` continues it), the fracture paths and `summary.json`,
+    /// with `stopped_by_interrupt`.
+    pub interrupt: Option<Arc<AtomicBool>>,
 }
 
 /// What a run produced (also written to `summary.json`).
@@ -60,6 +67,8 @@ pub struct RunSummary {
     pub steps: u64,
     pub time: f64,
     pub stopped_by_max_steps: bool,
+    /// Ended early by [`RunOptions::interrupt`] (Ctrl-C or SIGTERM): `time` is where.
+    pub stopped_by_interrupt: bool,
     pub wall_s: f64,
     pub wall_split: crate::scheme::WallTimes,
     pub log: Option<serde_json::Value>,
@@ -116,6 +125,7 @@ pub fn run(opts: &RunOptions) -> Result<RunSummary> {
         sync_steps: s.sync_steps,
         checkpoint_every: Some(s.checkpoint_every),
         resume: None,
+        interrupt: opts.interrupt.clone(),
     };
     run_from(&resumed, Some(cp))
 }
@@ -368,6 +378,7 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
     let scene_sha256 = checkpoint::sha256(model.scene.text.as_bytes());
 
     let bar = progress(opts.quiet, end_time.is_some(), step_budget);
+    let mut stopped_by_interrupt = false;
     // Position: ‰ of the end time, or steps; a resumed run starts where its checkpoint was.
     let position = |c: &Coupler| match end_time {
         Some(e) => (1000.0 * c.time / e).min(1000.0) as u64,
@@ -400,12 +411,17 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
             let _ = c.finish();
             return Err(err);
         }
-        let last = c.steps >= step_budget || end_time.is_some_and(|e| c.time >= e);
+        let interrupted = opts
+            .interrupt
+            .as_ref()
+            .is_some_and(|f| f.load(Ordering::SeqCst));
+        let last = interrupted || c.steps >= step_budget || end_time.is_some_and(|e| c.time >= e);
         paths.update(&model, &c.ex, c.steps, c.time);
         if let Some(l) = log.as_mut() {
             let t = Instant::now();
             log_window(l, &c, &w)?;
-            if last {
+            // An interrupted run is not ended: `--resume` continues its log after this window.
+            if last && !interrupted {
                 l.event(&event(&w, EventKind::End, String::new()))?;
             }
             if !opts.no_timing {
@@ -434,7 +450,7 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
         }
         if let Some(settings) = checkpoint_settings
             .as_ref()
-            .filter(|s| c.window % s.checkpoint_every == 0)
+            .filter(|s| interrupted || c.window % s.checkpoint_every == 0)
         {
             // The log must hold every window the checkpoint counts on, also after a crash.
             if let Some(l) = &log {
@@ -466,6 +482,10 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
             d.broken.unwrap_or(0),
             d.injection_pressure.unwrap_or(0.0),
         ));
+        if interrupted {
+            stopped_by_interrupt = true;
+            break;
+        }
     }
     bar.finish_and_clear();
     paths.finish(&c.ex);
@@ -520,6 +540,7 @@ fn run_from(opts: &RunOptions, resume: Option<Checkpoint>) -> Result<RunSummary>
         steps: c.steps,
         time: c.time,
         stopped_by_max_steps: stopped && c.steps >= step_budget,
+        stopped_by_interrupt,
         wall_s: wall_before + wall0.elapsed().as_secs_f64(),
         wall_split: c.wall,
         log: log_info,

@@ -75,11 +75,25 @@ fn summary(dir: &Path, as_dir: &Path) -> serde_json::Value {
     v
 }
 
-/// Runs `scene` whole into `dir/whole`, and again into `dir/cut` killed with SIGKILL once its
+/// How the run in `dir/cut` is stopped.
+#[derive(Clone, Copy, PartialEq)]
+enum Stop {
+    /// SIGKILL: it continues from its last periodic checkpoint.
+    Kill,
+    /// SIGINT (Ctrl-C): it ends after its window with outputs, a checkpoint of that window and
+    /// summary.json, exit code 130.
+    Interrupt,
+}
+
+/// Runs `scene` whole into `dir/whole`, and again into `dir/cut` stopped by `stop` once its
 /// log has reached a random fraction of the whole run's log (and a checkpoint exists), then
 /// resumed with 2 threads. Asserts that the logs, every field and index file and the summaries
 /// are identical. Returns (window resumed from, windows of the run).
 fn kill_and_resume(dir: &Path, scene: &Path, extra: &[&str], seed: u64) -> (u64, u64) {
+    stop_and_resume(dir, scene, extra, seed, Stop::Kill)
+}
+
+fn stop_and_resume(dir: &Path, scene: &Path, extra: &[&str], seed: u64, stop: Stop) -> (u64, u64) {
     let (whole, cut) = (dir.join("whole"), dir.join("cut"));
     ok(&Command::new(FDEM)
         .args(run_args(scene, &whole, extra))
@@ -89,7 +103,12 @@ fn kill_and_resume(dir: &Path, scene: &Path, extra: &[&str], seed: u64) -> (u64,
     let full = std::fs::metadata(whole.join(log_name)).unwrap().len();
     // Not too close to the end: the run must still be going when the poll sees the target.
     let target = (full as f64 * (0.05 + 0.85 * uniform(seed))) as u64;
-    println!("kill seed = {seed}: SIGKILL once the log has {target} of {full} bytes");
+    let signal = if stop == Stop::Kill {
+        "SIGKILL"
+    } else {
+        "SIGINT"
+    };
+    println!("kill seed = {seed}: {signal} once the log has {target} of {full} bytes");
 
     let mut child = Command::new(FDEM)
         .args(run_args(scene, &cut, extra))
@@ -105,8 +124,36 @@ fn kill_and_resume(dir: &Path, scene: &Path, extra: &[&str], seed: u64) -> (u64,
         assert!(t0.elapsed().as_secs() < 120, "seed {seed}: no progress");
         std::thread::sleep(std::time::Duration::from_millis(1));
     }
-    child.kill().unwrap(); // SIGKILL
-    child.wait().unwrap();
+    if stop == Stop::Kill {
+        child.kill().unwrap(); // SIGKILL
+        child.wait().unwrap();
+    } else {
+        ok(&Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .output()
+            .unwrap());
+        let status = child.wait().unwrap();
+        assert_eq!(status.code(), Some(130), "seed {seed}: exit after SIGINT");
+        let text = std::fs::read_to_string(cut.join("summary.json")).unwrap();
+        let s: serde_json::Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(s["stopped_by_interrupt"], true, "seed {seed}");
+        let whole_s = summary(&whole, &whole);
+        assert!(
+            s["windows"].as_u64() < whole_s["windows"].as_u64(),
+            "seed {seed}: interrupted at window {} of {}",
+            s["windows"],
+            whole_s["windows"]
+        );
+        assert_eq!(
+            s["windows"].as_u64(),
+            Some(checkpoint_window(&cut)),
+            "seed {seed}: the checkpoint is of the interrupted window"
+        );
+        assert!(
+            !s["fractures"]["tips"].as_array().unwrap().is_empty(),
+            "seed {seed}: fracture paths in the interrupted summary"
+        );
+    }
     let from = checkpoint_window(&cut);
     let killed_at = size();
     ok(&fdem(&[
@@ -162,6 +209,15 @@ fn kill_and_resume(dir: &Path, scene: &Path, extra: &[&str], seed: u64) -> (u64,
 fn a_run_killed_at_a_random_point_resumes_bit_identically() {
     let dir = tmp("ckpt-gs");
     let (from, windows) = kill_and_resume(&dir, &scene(), &[], seed());
+    assert!(from > 0 && from < windows, "{from} of {windows}");
+}
+
+/// Ctrl-C ends a run with its summary and a checkpoint of the window it stopped at; resumed,
+/// it gives the uninterrupted run byte for byte.
+#[test]
+fn an_interrupted_run_writes_its_summary_and_resumes_bit_identically() {
+    let dir = tmp("ckpt-int");
+    let (from, windows) = stop_and_resume(&dir, &scene(), &[], seed(), Stop::Interrupt);
     assert!(from > 0 && from < windows, "{from} of {windows}");
 }
 

@@ -312,13 +312,12 @@ fn shear(b: &Bar, sigma_n: f64, opts: &CaseOptions) -> Result<(Failure, SolidSol
     Ok((f, s, slip))
 }
 
-/// Mean y of the nodes `ids`, m.
-fn mean_y(s: &SolidSolver, ids: &[u32]) -> f64 {
-    ids.iter().map(|&k| s.x[k as usize][1]).sum::<f64>() / ids.len() as f64
-}
-
 #[cfg(test)]
 mod tests {
+    /// Mean y of the nodes `ids`, m.
+    fn mean_y(s: &crate::SolidSolver, ids: &[u32]) -> f64 {
+        ids.iter().map(|&k| s.x[k as usize][1]).sum::<f64>() / ids.len() as f64
+    }
     #[test]
     fn tension_peak_within_2_percent_and_energy_within_3_percent_of_gi() {
         let r = super::run_tension(&super::super::test_options(0)).unwrap();
@@ -366,12 +365,12 @@ mod tests {
         assert!(f.all_broken);
         // Slide on by 0.1 mm, well past the break (the friction has rebuilt).
         let top = super::boundary_nodes(&b.model, "top");
-        let y0 = super::mean_y(&s, &top);
+        let y0 = mean_y(&s, &top);
         let n = (1e-4 / (super::V_SHEAR * s.dt())).ceil() as u64;
         for _ in 0..n {
             s.step().unwrap();
         }
-        let rise = super::mean_y(&s, &top) - y0;
+        let rise = mean_y(&s, &top) - y0;
         let want = psi.to_radians().tan() * super::V_SHEAR * s.dt() * n as f64;
         // 1 %: the lightly damped bar (ξ = 20 1/s) still rings from the break (its top was
         // 2e-8 and 7e-8 m off after 20 µm and 0.1 mm), as large as the joints' penalty
