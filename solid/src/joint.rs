@@ -179,9 +179,9 @@ impl JointLaw {
         (self.tan_psi * s.abs()).min(self.dilation_max)
     }
 
-    /// The dilation the aperture (`SolidSolver::apertures_into`) adds to a joint end's opening: tan ψ |s| of the
-    /// slip since the initial mesh in hydraulic mode, none in mechanical mode (there the
-    /// opening holds it already).
+    /// The dilation the aperture (`SolidSolver::apertures_into`) adds to a joint end's
+    /// opening: tan ψ |s| of the slip since the initial mesh in hydraulic mode, none in
+    /// mechanical mode (there the opening holds it already).
     #[inline]
     pub fn hydraulic_dilation(&self, s: f64) -> f64 {
         if self.dilation_mechanical {
