@@ -235,7 +235,13 @@ impl SolidSolver {
             broken: self.joints.broken.clone(),
             damage: self.joints.damage.clone(),
             slip_pl: self.joints.slip_pl.clone(),
-            slip_break: self.joints.slip_break.clone(),
+            // Read only by the mechanical dilation: other scenes save none (≈ 6 % of a
+            // checkpoint of the §6.1 mesh).
+            slip_break: if self.joint_law.dilation_mechanical {
+                self.joints.slip_break.clone()
+            } else {
+                Vec::new()
+            },
             contact: self.contact.as_ref().map(|c| Box::new(c.snapshot())),
             time: self.time,
             steps: self.steps,
@@ -288,8 +294,8 @@ impl SolidSolver {
         self.joints.broken.copy_from_slice(&s.broken);
         self.joints.damage.copy_from_slice(&s.damage);
         self.joints.slip_pl.copy_from_slice(&s.slip_pl);
-        // A snapshot from before `slip_break` existed: its scenes had no mechanical dilation,
-        // the only reader of it, so the preset value (the initial plastic slip) stands.
+        // Empty: a snapshot of a scene without mechanical dilation (or from before
+        // `slip_break` existed), which never reads it, so the preset value stands.
         if !s.slip_break.is_empty() {
             self.joints.slip_break.copy_from_slice(&s.slip_break);
         }

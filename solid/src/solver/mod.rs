@@ -67,7 +67,8 @@ pub struct Snapshot {
     broken: Vec<bool>,
     damage: Vec<[f64; 3]>,
     slip_pl: Vec<[f64; 3]>,
-    /// Empty in snapshots written before it existed (restored as the preset value).
+    /// Only with mechanical dilation, its one reader; empty otherwise (and in snapshots written
+    /// before it existed), restored as the preset value.
     #[serde(default)]
     slip_break: Vec<[f64; 3]>,
     /// Contact mode "full": detector, friction state and taking-part lists (`None` in the

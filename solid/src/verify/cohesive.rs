@@ -390,6 +390,34 @@ mod tests {
         }
     }
 
+    /// The mechanical dilation's state (the plastic slip at each joint's break) goes through a
+    /// snapshot, as in a checkpoint: restored into a fresh solver, the box slides on bit for
+    /// bit as the one it came from.
+    #[test]
+    fn mechanical_dilation_state_survives_a_snapshot_into_a_fresh_solver() {
+        use crate::boundary::FIX_X;
+        let opts = super::super::test_options(0);
+        let mut b = super::bar(&opts, "shear").unwrap();
+        let j = b.model.scene.scene.joints.as_mut().unwrap();
+        j.dilation_angle = 10.0;
+        j.dilation_mode = fdem_scene::scene::DilationMode::Mechanical;
+        let (f, mut s, _) = super::shear(&b, 1e6, &opts).unwrap();
+        assert!(f.all_broken);
+        let text = serde_json::to_string(&s.snapshot()).unwrap();
+        let mut fresh = super::solver(&b.model, &opts).unwrap();
+        let (up, down) = super::halves(&b.model, b.y_line);
+        fresh.prescribe_velocity(&down, FIX_X, [0.0, 0.0]);
+        fresh.prescribe_velocity(&up, FIX_X, [super::V_SHEAR, 0.0]);
+        let snap = serde_json::from_str(&text).unwrap();
+        fresh.check_snapshot(&snap).unwrap();
+        fresh.restore(&snap);
+        for _ in 0..2000 {
+            s.step().unwrap();
+            fresh.step().unwrap();
+        }
+        assert!(s.x == fresh.x, "positions differ after the restore");
+    }
+
     #[test]
     fn shear_peak_within_2_percent_and_energy_within_3_percent_of_gii() {
         let r = super::run_shear(&super::super::test_options(0)).unwrap();
