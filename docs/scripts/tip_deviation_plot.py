@@ -1,11 +1,12 @@
 """Outward deviation of the §6.1 tips against arc length, as a figure, from each run's summary.json.
 
-usage: python3 tip_deviation_plot.py OUT.png TITLE LABEL=RUN_DIR[+RUN_DIR...][:STYLE] ...
+usage: python3 tip_deviation_plot.py [--min-tips N] OUT.png TITLE LABEL=RUN_DIR[+RUN_DIR...][:STYLE] ...
        (needs numpy and matplotlib; STYLE is a matplotlib line style, "-" unless given)
 
 Outward = (x − x_tip) · sign(x_tip), positive away from the other fracture, as in
 tip_deviation.py. Thin lines: each tip; thick: the mean over the tips of the label (runs joined
-by "+" are pooled), drawn as far as every one of them reaches.
+by "+" are pooled), drawn as far as every one of them reaches; with --min-tips N, the mean over
+the tips that reach s, drawn wherever at least N do (for runs whose tips stall early).
 """
 import json
 import sys
@@ -18,7 +19,11 @@ import numpy as np
 
 from tip_deviation import outward
 
-out, title, specs = sys.argv[1], sys.argv[2], sys.argv[3:]
+args = sys.argv[1:]
+min_tips = None
+if args[:1] == ["--min-tips"]:
+    min_tips, args = int(args[1]), args[2:]
+out, title, specs = args[0], args[1], args[2:]
 cases = []
 for spec in specs:
     label, rest = spec.split("=", 1)
@@ -34,7 +39,12 @@ for k, (label, style, paths) in enumerate(cases):
     for s, _, o in paths:
         ax.plot(s, o, style, color=colour, lw=0.6, alpha=0.5)
         curves.append(np.where(grid <= s[-1], np.interp(grid, s, o), np.nan))
-    m = np.array(curves).mean(axis=0)  # NaN beyond the shortest tip
+    curves = np.array(curves)
+    if min_tips is None:
+        m = curves.mean(axis=0)  # NaN beyond the shortest tip
+    else:
+        n = np.sum(~np.isnan(curves), axis=0)
+        m = np.where(n >= min_tips, np.nansum(curves, axis=0) / np.maximum(n, 1), np.nan)
     ax.plot(grid, m, style, color=colour, lw=2.2, label=f"{label} ({len(curves)} tips)")
 ax.axhline(0.0, color="k", lw=0.6)
 ax.set_xlabel("arc length from the preset tip s, m")
