@@ -16,7 +16,8 @@ beyond them at the last output: chokes, with the pressure drop across each (from
 before to the joint after), and the narrowest wet joint of the path more than 1 m behind
 the wetted front (nearer the front every path narrows to its tip). With `[joints]
 dilation_angle` ψ in the scene the fluid's aperture is max(opening, 0) + min(tan ψ |slip|,
-dilation_limit) (slip: the joint's mean), which is what is compared with δ₀ and plotted.
+dilation_limit) (slip: the joint's mean), which is what is compared with δ₀ and plotted; with
+`dilation_mode = "mechanical"` the faces themselves move apart and the fluid sees the opening.
 """
 import argparse
 import json
@@ -80,7 +81,9 @@ def main():
     ins = scene.get("insitu", {})
     delta0 = scene.get("fluid", {}).get("initial_aperture", 0.0) * 1e3
     jt = scene.get("joints", {})
-    tan_psi = np.tan(np.radians(jt.get("dilation_angle", 0.0)))
+    # mechanical dilation moves the faces themselves, so the fluid sees the opening alone
+    mechanical = jt.get("dilation_mode", "hydraulic") == "mechanical"
+    tan_psi = 0.0 if mechanical else np.tan(np.radians(jt.get("dilation_angle", 0.0)))
     dmax = jt.get("dilation_limit", np.inf) * 1e3
 
     def hydraulic(o, slip):
