@@ -350,19 +350,26 @@ mod tests {
         }
     }
 
+    /// The shear box with mechanical dilation of angle `psi` (degrees), sheared under 1 MPa
+    /// until its row of joints has broken.
+    fn broken_mechanical_box(psi: f64) -> (super::Bar, crate::SolidSolver) {
+        let opts = super::super::test_options(0);
+        let mut b = super::bar(&opts, "shear").unwrap();
+        let j = b.model.scene.scene.joints.as_mut().unwrap();
+        j.dilation_angle = psi;
+        j.dilation_mode = fdem_scene::scene::DilationMode::Mechanical;
+        let (f, s, _) = super::shear(&b, 1e6, &opts).unwrap();
+        assert!(f.all_broken);
+        (b, s)
+    }
+
     /// Mechanical dilation: sliding on under a constant normal traction, the broken row lifts
     /// the box's top by tan ψ times the slip imposed (measured at the top's nodes, not read
     /// back from the joints), and the fluid sees that opening.
     #[test]
     fn mechanical_dilation_lifts_the_sheared_box_by_tan_psi_times_the_slip() {
-        let opts = super::super::test_options(0);
-        let mut b = super::bar(&opts, "shear").unwrap();
         let psi = 10.0_f64;
-        let j = b.model.scene.scene.joints.as_mut().unwrap();
-        j.dilation_angle = psi;
-        j.dilation_mode = fdem_scene::scene::DilationMode::Mechanical;
-        let (f, mut s, _) = super::shear(&b, 1e6, &opts).unwrap();
-        assert!(f.all_broken);
+        let (b, mut s) = broken_mechanical_box(psi);
         // Slide on by 0.1 mm, well past the break (the friction has rebuilt).
         let top = super::boundary_nodes(&b.model, "top");
         let y0 = mean_y(&s, &top);
@@ -396,15 +403,9 @@ mod tests {
     #[test]
     fn mechanical_dilation_state_survives_a_snapshot_into_a_fresh_solver() {
         use crate::boundary::FIX_X;
-        let opts = super::super::test_options(0);
-        let mut b = super::bar(&opts, "shear").unwrap();
-        let j = b.model.scene.scene.joints.as_mut().unwrap();
-        j.dilation_angle = 10.0;
-        j.dilation_mode = fdem_scene::scene::DilationMode::Mechanical;
-        let (f, mut s, _) = super::shear(&b, 1e6, &opts).unwrap();
-        assert!(f.all_broken);
+        let (b, mut s) = broken_mechanical_box(10.0);
         let text = serde_json::to_string(&s.snapshot()).unwrap();
-        let mut fresh = super::solver(&b.model, &opts).unwrap();
+        let mut fresh = super::solver(&b.model, &super::super::test_options(0)).unwrap();
         let (up, down) = super::halves(&b.model, b.y_line);
         fresh.prescribe_velocity(&down, FIX_X, [0.0, 0.0]);
         fresh.prescribe_velocity(&up, FIX_X, [super::V_SHEAR, 0.0]);
