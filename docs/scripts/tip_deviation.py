@@ -70,22 +70,27 @@ def paired(pairs):
     rows = []
     for pair in pairs:
         iso, aniso = pair.split(",")
-        a, b = metrics(tips_of(iso)), metrics(tips_of(aniso))
+        (out_i, _, _, chord_i, _, reach_i), (out_a, _, _, chord_a, _, reach_a) = (
+            metrics(tips_of(r)) for r in (iso, aniso)
+        )
         with warnings.catch_warnings():  # a mean over no tip is NaN, shown as "-"
             warnings.simplefilter("ignore")
-            row = [np.nanmean(b[0][:, i]) - np.nanmean(a[0][:, i]) for i in range(len(S))]
-            row += [np.nanmean(b[3]) - np.nanmean(a[3]), np.nanmean(b[5]) - np.nanmean(a[5])]
+            row = list(np.nanmean(out_a, axis=0) - np.nanmean(out_i, axis=0))
+            row += [np.nanmean(chord_a) - np.nanmean(chord_i), np.nanmean(reach_a) - np.nanmean(reach_i)]
         rows.append(row)
         print(f"{aniso} - {iso}")
         print("  outward at s, m   ", " ".join(f"{v:>+8.2f}" for v in row[: len(S)]))
         print(f"  |chord| {row[-2]:+.2f} deg   reach along y {row[-1]:+.2f} m")
     rows = np.array(rows)
+
+    def over_meshes(i):
+        return f"{mean(rows[:, i], True)}[{int(np.sum(rows[:, i] < 0))}]"
+
     print(f"over {len(rows)} meshes: mean ± standard error (meshes with the difference < 0)")
     print("  s, m              ", " ".join(f"{x:>16}" for x in S))
-    cols = [f"{mean(rows[:, i], True)}[{int(np.sum(rows[:, i] < 0))}]" for i in range(len(S))]
-    print("  outward, m        ", " ".join(f"{c:>16}" for c in cols))
-    print(f"  |chord|, deg       {mean(rows[:, -2], True)}[{int(np.sum(rows[:, -2] < 0))}]")
-    print(f"  reach along y, m   {mean(rows[:, -1], True)}[{int(np.sum(rows[:, -1] < 0))}]")
+    print("  outward, m        ", " ".join(f"{over_meshes(i):>16}" for i in range(len(S))))
+    print(f"  |chord|, deg       {over_meshes(-2)}")
+    print(f"  reach along y, m   {over_meshes(-1)}")
 
 
 def main():

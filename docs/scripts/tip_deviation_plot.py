@@ -17,7 +17,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from tip_deviation import outward
+from tip_deviation import outward, tips_of
 
 args = sys.argv[1:]
 min_tips = None
@@ -28,7 +28,7 @@ cases = []
 for spec in specs:
     label, rest = spec.split("=", 1)
     dirs, _, style = rest.partition(":")
-    tips = [t for d in dirs.split("+") for t in json.load(open(f"{d}/summary.json"))["fractures"]["tips"]]
+    tips = [t for d in dirs.split("+") for t in tips_of(d)]
     cases.append((label, style or "-", [outward(t) for t in tips]))
 longest = max(s[-1] for _, _, paths in cases for s, _, _ in paths)
 grid = np.linspace(0.0, longest, 201)
