@@ -14,7 +14,9 @@ K (several allowed); `--plot` draws p and opening against s for every output, pe
 (opening below the scene's `fluid.initial_aperture` δ₀, so the fluid sees δ₀ alone) with fluid
 beyond them at the last output: chokes, with the pressure drop across each (from the joint
 before to the joint after), and the narrowest wet joint of the path more than 1 m behind
-the wetted front (nearer the front every path narrows to its tip). With `[joints]
+the wetted front (nearer the front every path narrows to its tip), and the largest of those
+drops per tip, counting the tips it chokes (a drop over `--choke` MPa, 1.5 by default: the
+count of docs/paper-cases.md §6.1). With `[joints]
 dilation_angle` ψ in the scene the fluid's aperture is max(opening, 0) + min(tan ψ |slip|,
 dilation_limit) (slip: the joint's mean), which is what is compared with δ₀ and plotted; with
 `dilation_mode = "mechanical"` the faces themselves move apart and the fluid sees the opening.
@@ -76,6 +78,8 @@ def main():
     ap.add_argument("scene")
     ap.add_argument("--at", type=int, action="append", default=[])
     ap.add_argument("--plot")
+    ap.add_argument("--choke", type=float, default=1.5,
+                    help="a tip is choked when one joint takes more than this drop, MPa")
     a = ap.parse_args()
     scene = tomllib.load(open(a.scene, "rb"))
     ins = scene.get("insitu", {})
@@ -112,6 +116,7 @@ def main():
     what = "hydraulic aperture" if tan_psi else "opening"
     print(f"joints shut to the residual aperture behind the wetted front at the last output "
           f"({what} < δ₀ = {delta0:g} mm, wet beyond):")
+    largest = []
     for t in tips:
         p, o, sl = t["p"][-1], t["o"][-1], t["slip"][-1]
         w = hydraulic(o, sl)
@@ -122,12 +127,17 @@ def main():
             f"opening {o[j] * 1e3:+.1f} µm, "
             f"slip {sl[j]:+.2f} mm, drop {drop(p, j):.2f} MPa)"
             for j in shut) or "none"))
+        drops = [drop(p, j) for j in shut]
         behind = np.nonzero(t["s"] < t["s"][wet[-1]] - 1.0)[0] if len(wet) else []
         if len(behind):
             j = int(behind[np.argmin(w[behind])])
             print(f"    narrowest wet joint: s {t['s'][j]:.2f} m, {what} {w[j] * 1e3:.1f} µm "
                   f"(opening {o[j] * 1e3:+.1f} µm, slip {sl[j]:+.2f} mm), "
                   f"drop {drop(p, j):.2f} MPa")
+            drops.append(drop(p, j))
+        largest.append(max(drops, default=0.0))
+    print("largest single-joint drop per tip: " + " / ".join(f"{d:.2f}" for d in largest)
+          + f" MPa; choked (> {a.choke:g} MPa): {sum(d > a.choke for d in largest)} of {len(tips)}")
     if a.plot:
         import matplotlib
         matplotlib.use("Agg")
