@@ -122,19 +122,19 @@ def main():
         w = hydraulic(o, sl)
         wet = np.nonzero(p > 0)[0]
         shut = [j for j in range(wet[-1] if len(wet) else 0) if w[j] < delta0]
+        drops = [drop(p, j) for j in shut]
         print(f"  tip {t['tip']}: length {t['s'][-1] if len(t['s']) else 0:.2f} m; " + (", ".join(
             f"s {t['s'][j]:.2f} m (β {t['beta'][j]:.1f}°, σ_n∞ {t['sn'][j]:.2f} MPa, p {p[j]:.2f} MPa, "
             f"opening {o[j] * 1e3:+.1f} µm, "
-            f"slip {sl[j]:+.2f} mm, drop {drop(p, j):.2f} MPa)"
-            for j in shut) or "none"))
-        drops = [drop(p, j) for j in shut]
+            f"slip {sl[j]:+.2f} mm, drop {d:.2f} MPa)"
+            for j, d in zip(shut, drops)) or "none"))
         behind = np.nonzero(t["s"] < t["s"][wet[-1]] - 1.0)[0] if len(wet) else []
         if len(behind):
             j = int(behind[np.argmin(w[behind])])
+            drops.append(drop(p, j))
             print(f"    narrowest wet joint: s {t['s'][j]:.2f} m, {what} {w[j] * 1e3:.1f} µm "
                   f"(opening {o[j] * 1e3:+.1f} µm, slip {sl[j]:+.2f} mm), "
-                  f"drop {drop(p, j):.2f} MPa")
-            drops.append(drop(p, j))
+                  f"drop {drops[-1]:.2f} MPa")
         largest.append(max(drops, default=0.0))
     print("largest single-joint drop per tip: " + " / ".join(f"{d:.2f}" for d in largest)
           + f" MPa; choked (> {a.choke:g} MPa): {sum(d > a.choke for d in largest)} of {len(tips)}")

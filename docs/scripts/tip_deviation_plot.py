@@ -40,11 +40,10 @@ for k, (label, style, paths) in enumerate(cases):
         ax.plot(s, o, style, color=colour, lw=0.6, alpha=0.5)
         curves.append(np.where(grid <= s[-1], np.interp(grid, s, o), np.nan))
     curves = np.array(curves)
-    if min_tips is None:
-        m = curves.mean(axis=0)  # NaN beyond the shortest tip
-    else:
-        n = np.sum(~np.isnan(curves), axis=0)
-        m = np.where(n >= min_tips, np.nansum(curves, axis=0) / np.maximum(n, 1), np.nan)
+    # the mean over the tips reaching s, where enough do (without --min-tips: every tip)
+    n = np.sum(~np.isnan(curves), axis=0)
+    need = len(curves) if min_tips is None else min_tips
+    m = np.where(n >= need, np.nansum(curves, axis=0) / np.maximum(n, 1), np.nan)
     ax.plot(grid, m, style, color=colour, lw=2.2, label=f"{label} ({len(curves)} tips)")
 ax.axhline(0.0, color="k", lw=0.6)
 ax.set_xlabel("arc length from the preset tip s, m")
